@@ -228,6 +228,84 @@ def test_count_map_matches_exact_counts():
             assert counts[iy, ix] == exact.positive, (xv, yv)
 
 
+#: count_map on two 9 × 9 grids of centres (X0, Y0 in −10, −7.5, …, 10; rows Y0, columns X0) at
+#: heights 6 and 3, as computed by the hand-typed numpy cosine system and Jacobian that
+#: count_map used before they were lambdified from the derived system (regression pin).
+#: test_pinned_counts_are_exact checks every entry against the exact count.
+PINNED_GRID = np.linspace(-10, 10, 9)
+PINNED_COUNTS = {
+    6.0: [
+        [2, 2, 2, 2, 2, 2, 2, 2, 2],
+        [2, 2, 2, 2, 2, 1, 1, 2, 2],
+        [2, 2, 2, 4, 2, 1, 1, 1, 2],
+        [2, 2, 2, 2, 3, 3, 1, 1, 2],
+        [2, 2, 3, 2, 1, 2, 2, 2, 2],
+        [2, 2, 4, 4, 2, 2, 4, 2, 2],
+        [2, 2, 4, 4, 2, 1, 2, 2, 2],
+        [2, 2, 2, 2, 2, 2, 2, 2, 2],
+        [2, 2, 2, 2, 2, 2, 2, 2, 2],
+    ],
+    3.0: [
+        [2, 2, 2, 2, 2, 2, 2, 2, 2],
+        [2, 2, 2, 2, 2, 1, 1, 1, 2],
+        [2, 2, 2, 3, 1, 1, 1, 1, 2],
+        [2, 2, 1, 1, 1, 1, 1, 1, 2],
+        [2, 2, 2, 1, 1, 1, 1, 2, 2],
+        [2, 2, 1, 1, 1, 1, 3, 2, 2],
+        [2, 2, 2, 3, 2, 1, 1, 2, 2],
+        [2, 2, 2, 2, 1, 1, 2, 2, 2],
+        [2, 2, 2, 2, 2, 2, 2, 2, 2],
+    ],
+}
+
+
+@pytest.mark.parametrize("h", sorted(PINNED_COUNTS))
+def test_count_map_pinned_grid(h):
+    assert solutions.count_map(PINNED_GRID, PINNED_GRID, h).tolist() == PINNED_COUNTS[h]
+
+
+@pytest.mark.parametrize("h", sorted(PINNED_COUNTS))
+def test_pinned_counts_are_exact(h):
+    for iy, yv in enumerate(PINNED_GRID):
+        for ix, xv in enumerate(PINNED_GRID):
+            centre = (Fraction(xv), Fraction(yv), Fraction(h))  # multiples of 1/2: exact
+            exact = solutions.positive_solutions(solutions.instance(centre)).positive
+            assert PINNED_COUNTS[h][iy][ix] == exact, (xv, yv, h)
+
+
+def _hand_typed_cosine(s, cos, q):
+    """The law-of-cosines residual and Jacobian as count_map's numpy code spelled them out."""
+    (a, b, e), (c12, c23, c31) = s, cos
+    residual = [
+        a * a + b * b - 2 * c12 * a * b - q[0],
+        b * b + e * e - 2 * c23 * b * e - q[1],
+        e * e + a * a - 2 * c31 * e * a - q[2],
+    ]
+    jacobian = [
+        [2 * a - 2 * c12 * b, 2 * b - 2 * c12 * a, 0],
+        [0, 2 * b - 2 * c23 * e, 2 * e - 2 * c23 * b],
+        [2 * a - 2 * c31 * e, 0, 2 * e - 2 * c31 * a],
+    ]
+    return residual, jacobian
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_lambdified_cosine_system_equals_hand_typed(seed):
+    rng = np.random.default_rng(seed)
+
+    def fractions(n):
+        return tuple(Fraction(int(p), int(q)) for p, q in rng.integers(1, 50, (n, 2)))
+
+    s, cos, q = fractions(3), tuple(c - 1 for c in fractions(3)), fractions(3)
+    residual, jacobian = solutions.cosine_numeric()
+    got_r, got_j = residual(s, cos, q), jacobian(s, cos, q)
+    want_r, want_j = _hand_typed_cosine(s, cos, q)
+    assert got_r == want_r and got_j == want_j
+    # exact arithmetic throughout (no float crept in), and not trivially zero
+    assert all(isinstance(v, Fraction | int) for v in [*got_r, *(e for row in got_j for e in row)])
+    assert any(v != 0 for v in got_r)
+
+
 def test_double_root_lies_on_danger_cylinder():
     (ux, uy), radius = solutions.danger_circle()
     assert (ux, uy) == (0.0, 0.0) and radius == 5.0

@@ -17,8 +17,10 @@ camera); with more points the right one is picked by reprojection (``resection``
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cache
 
 import mpmath
 import numpy as np
@@ -182,36 +184,36 @@ def danger_circle(triangle=TRIANGLE) -> tuple[tuple[float, float], float]:
     return (ux, uy), float(np.hypot(ax - ux, ay - uy))
 
 
+@cache
+def cosine_numeric() -> tuple[Callable, Callable]:
+    """Grunert's cosine system (:func:`systems.cosine_system`, i.e. the derived
+    :func:`derivations.scale_factors.cosine_form` with q_ij = d_ij²) and its Jacobian in
+    (s1, s2, s3) (``sympy.Matrix.jacobian``), lambdified once.
+
+    Both are called as ``f((s1, s2, s3), (cos γ12, cos γ23, cos γ31), (q12, q23, q31))`` and
+    return nested lists (plain arithmetic: exact for Fraction arguments).
+    """
+    system = sp.Matrix(systems.cosine_system())
+    s = [systems.S[i] for i in (1, 2, 3)]
+    args = (s, [systems.COS[p] for p in systems.Q], list(systems.Q.values()))
+    residual = sp.lambdify(args, list(system), "numpy")
+    jacobian = sp.lambdify(args, system.jacobian(s).tolist(), "numpy")
+    return residual, jacobian
+
+
 def _residual(s: np.ndarray, cos, q: np.ndarray) -> np.ndarray:
-    (c12, c23, c31), (a, b, e) = cos, s
-    return (
-        np.array(
-            [
-                a * a + b * b - 2 * c12 * a * b,
-                b * b + e * e - 2 * c23 * b * e,
-                e * e + a * a - 2 * c31 * e * a,
-            ]
-        )
-        - q
-    )
+    return np.array(cosine_numeric()[0](s, cos, q), dtype=float)
 
 
 def _polish(s: np.ndarray, cos, dist, steps: int = 30) -> np.ndarray | None:
     """Newton on the cosine system from ``s``; None unless it converges to a solution."""
-    c12, c23, c31 = cos
     q = np.array(dist) ** 2
+    jacobian = cosine_numeric()[1]
     for _ in range(steps):
         f = _residual(s, cos, q)
         if np.all(np.abs(f) < 1e-12 * q.max()):
             return s
-        a, b, e = s
-        j = np.array(
-            [
-                [2 * a - 2 * c12 * b, 2 * b - 2 * c12 * a, 0.0],
-                [0.0, 2 * b - 2 * c23 * e, 2 * e - 2 * c23 * b],
-                [2 * a - 2 * c31 * e, 0.0, 2 * e - 2 * c31 * a],
-            ]
-        )
+        j = np.array(jacobian(s, cos, q), dtype=float)
         try:
             s = s - np.linalg.solve(j, f)
         except np.linalg.LinAlgError:
