@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from resection import Pose, resect, resect_classical, rotations
-from resection.resect import reproject, triple_scores
+from resection.resect import refine, reproject, triple_scores
 
 DATA = Path(__file__).parent / "data"
 Z = 150.0
@@ -300,3 +300,24 @@ def test_inconsistent_data_raise_instead_of_a_bad_pose() -> None:
     garbage = np.random.default_rng(0).uniform(-1, 1, (6, 2)) * 1e-9
     with pytest.raises(ValueError, match="image_points"):
         resect(garbage, objects, Z)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_iteration_count_does_not_depend_on_the_last_bits_of_the_start(seed: int) -> None:
+    # Starts that differ at the rounding level (as the two P3P backends' do) must give the
+    # same iteration count and pose: the last, sub-tolerance step is taken without the cost
+    # test, which at that size compares rounding errors (it flipped the count in 44 of 200
+    # of notebook 07's photographs between the backends).
+    xy, objects, _, _ = _scene(seed, n=8, spin=0.1)
+    noisy = xy + np.random.default_rng(50 + seed).normal(0, 0.005, xy.shape)
+    start = resect(noisy, objects, Z, refine_pose=False, backend="numpy")
+    runs = []
+    for k in range(4):
+        nudge = rotations.opk_to_matrix(np.full(3, k * 1e-16))
+        centre = start.centre * (1 + k * 2e-16)
+        runs.append(refine(start.rotation @ nudge, centre, noisy, objects, Z))
+    r0, c0, it0, ok0 = runs[0]
+    assert ok0
+    for r, c, it, ok in runs[1:]:
+        assert ok and it == it0
+        assert np.abs(r - r0).max() < 1e-12 and np.linalg.norm(c - c0) < 1e-9

@@ -19,7 +19,10 @@ Route (:func:`resect`):
    with a small rate near a small-residual minimum), and the tolerance sits well above the
    rounding floor so that the iteration count does not depend on the last bits — or when a step
    no longer lowers the sum of squared residuals (the better iterate is kept; a step that
-   raises it is halved up to :data:`HALVINGS` times first), or after ``max_iterations``.
+   raises it is halved up to :data:`HALVINGS` times first), or after ``max_iterations``. A step
+   within the tolerances is taken without that cost test (only λ > 0 is required): it changes
+   the cost at the rounding level, where the comparison would decide by the last bits (and
+   did: the iteration count then depended on which P3P backend gave the start).
 
 With ``ransac=True`` (for data with blunders) step 1 draws ``ransac_iterations`` random
 triples (``numpy.random.default_rng(seed)``, so deterministic), solves them all at once, and
@@ -169,10 +172,11 @@ def refine(
             new_r = rotation @ rotations.opk_to_matrix(step[3:])
             new_c = centre + step[:3]
             new_cost = _cost(new_r, new_c, image, objects, z)
-            if new_cost <= cost:
+            accepted = new_cost <= cost or (small and new_cost < np.inf)
+            if accepted:
                 break
             step = step / 2
-        if not new_cost <= cost:  # no step lowers the cost: at the minimum (to rounding)
+        if not accepted:  # no step lowers the cost: at the minimum (to rounding)
             return rotation, centre, it - 1, True
         rotation, centre, cost = new_r, new_c, new_cost
         if small:
