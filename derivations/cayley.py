@@ -25,6 +25,7 @@ import sympy as sp
 from sympy.algebras.quaternion import Quaternion
 
 from derivations import printed
+from derivations.exact import is_zero
 from derivations.symbols import a, b, c, skew
 from derivations.verdicts import Verdict, holds_if_proved
 
@@ -37,10 +38,6 @@ q0, q1, q2, q3 = sp.symbols("q_0 q_1 q_2 q_3", real=True)
 
 #: The side conditions of the axis-angle form: |n| = 1 and sin² θ + cos² θ = 1.
 UNIT_CONSTRAINTS = (n1**2 + n2**2 + n3**2 - 1, sin_t**2 + cos_t**2 - 1)
-
-
-def _zero_matrix(m: sp.Matrix) -> bool:
-    return all(sp.simplify(e) == 0 for e in m)
 
 
 def _reduce(expr: sp.Expr, constraints: tuple[sp.Expr, ...], gens: tuple[sp.Symbol, ...]):
@@ -337,12 +334,12 @@ def _eq2_verdict() -> Verdict:
     # The printed eq. 2 with the printed S of eq. 3 put in for the matrix symbol S.
     from_print = sp.Matrix(eq2.rhs.subs(printed.S, eq3.rhs).doit())
     checks = {
-        "printed (I−S)⁻¹(I+S) with printed S equals the derived R": _zero_matrix(
+        "printed (I−S)⁻¹(I+S) with printed S equals the derived R": is_zero(
             from_print - rotation_matrix()
         ),
-        "det(I − S) = 1 + a² + b² + c²": sp.expand(det_i_minus_s() - (1 + a**2 + b**2 + c**2)) == 0,
-        "(I − S) R − (I + S) = 0 (used for eq. 4)": _zero_matrix(left_multiplier_residual()),
-        "RᵀR − I = 0": _zero_matrix(orthogonality_residual()),
+        "det(I − S) = 1 + a² + b² + c²": is_zero(det_i_minus_s() - (1 + a**2 + b**2 + c**2)),
+        "(I − S) R − (I + S) = 0 (used for eq. 4)": is_zero(left_multiplier_residual()),
+        "RᵀR − I = 0": is_zero(orthogonality_residual()),
         "det R − 1 = 0": determinant_residual() == 0,
     }
     failed = [k for k, ok in checks.items() if not ok]
@@ -365,12 +362,12 @@ def _eq3_verdict() -> Verdict:
     eye = sp.eye(3)
     v = sp.Matrix(sp.symbols("v_1 v_2 v_3", real=True))
     checks = {
-        "Sᵀ = −S (skew-symmetric)": _zero_matrix(s_printed.T + s_printed),
-        "printed S equals the S used by the derivation": _zero_matrix(s_printed - skew()),
-        "I − S equals eq. 4's left matrix": _zero_matrix(eye - s_printed - eq4.left),
-        "I − S equals eq. 4's centre matrix": _zero_matrix(eye - s_printed - eq4.centre_factor),
-        "I + S equals eq. 4's image matrix": _zero_matrix(eye + s_printed - eq4.image_factor),
-        "S v = (a, b, c) × v": _zero_matrix(s_printed * v - sp.Matrix([a, b, c]).cross(v)),
+        "Sᵀ = −S (skew-symmetric)": is_zero(s_printed.T + s_printed),
+        "printed S equals the S used by the derivation": is_zero(s_printed - skew()),
+        "I − S equals eq. 4's left matrix": is_zero(eye - s_printed - eq4.left),
+        "I − S equals eq. 4's centre matrix": is_zero(eye - s_printed - eq4.centre_factor),
+        "I + S equals eq. 4's image matrix": is_zero(eye + s_printed - eq4.image_factor),
+        "S v = (a, b, c) × v": is_zero(s_printed * v - sp.Matrix([a, b, c]).cross(v)),
     }
     failed = [k for k, ok in checks.items() if not ok]
     return holds_if_proved(

@@ -13,6 +13,7 @@ import sympy as sp
 
 from derivations import printed
 from derivations.cayley import rotation_matrix
+from derivations.exact import is_zero
 from derivations.symbols import (
     DIFFERENCES,
     PAIRS,
@@ -87,12 +88,6 @@ def difference_equations() -> dict[tuple[int, int], tuple[sp.Expr, sp.Expr, sp.E
     return out
 
 
-def _is_zero(m: sp.Matrix | sp.Expr) -> bool:
-    """Exact zero test: cancel, then expand, entry by entry."""
-    entries = m if isinstance(m, sp.MatrixBase) else [m]
-    return all(sp.expand(sp.cancel(e)) == 0 for e in entries)
-
-
 def _point_substitution(i: int) -> dict[sp.Symbol, sp.Symbol]:
     """The generic point p of the printed eqs. 1 and 4 → point i."""
     p = printed.P_INDEX
@@ -142,8 +137,8 @@ def luhmann_residuals() -> tuple[sp.Expr, ...]:
 
 
 def _eq1() -> Verdict:
-    same = all(_is_zero(printed_eq1_residual(i) - collinearity(i)) for i in (1, 2, 3))
-    ortho = _is_zero(orthogonality_residual())
+    same = all(is_zero(printed_eq1_residual(i) - collinearity(i)) for i in (1, 2, 3))
+    ortho = is_zero(orthogonality_residual())
     luhmann = all(r == 0 for r in luhmann_residuals())
     ok = same and ortho and luhmann
     return holds_if_proved(
@@ -164,9 +159,9 @@ def _eq1() -> Verdict:
 def _eq4() -> Verdict:
     e4 = printed.equation("4")
     eq = e4.equation()
-    ident = _is_zero(left_multiplier_identity())
+    ident = is_zero(left_multiplier_identity())
     same = all(
-        _is_zero((eq.lhs - eq.rhs).subs(_point_substitution(i)) + multiplied(i)) for i in (1, 2, 3)
+        is_zero((eq.lhs - eq.rhs).subs(_point_substitution(i)) + multiplied(i)) for i in (1, 2, 3)
     )
     ok = ident and same
     return holds_if_proved(
@@ -185,7 +180,7 @@ def _eq4() -> Verdict:
 def _eq5() -> Verdict:
     derived = nine_equations()
     ok = all(
-        e.rhs == 0 and _is_zero(e.lhs - f)
+        e.rhs == 0 and is_zero(e.lhs - f)
         for e, f in zip(printed.equation("5"), derived, strict=True)
     )
     return holds_if_proved(
@@ -200,7 +195,7 @@ def _eq5() -> Verdict:
 def _eq6() -> Verdict:
     derived = [f for pair in PAIRS for f in difference_equations()[pair]]
     ok = all(
-        e.rhs == 0 and _is_zero(e.lhs - f)
+        e.rhs == 0 and is_zero(e.lhs - f)
         for e, f in zip(printed.equation("6"), derived, strict=True)
     )
     return holds_if_proved(
@@ -221,11 +216,11 @@ def _eq7_consistent() -> bool:
     as_printed = {e.lhs: e.rhs for e in eqs}
     # j = mod(i, 3) + 1 spelled out, independently of symbols.PAIRS (which the rest uses)
     pairs_ok = PAIRS == ((1, 2), (2, 3), (3, 1))
-    same_map = all(sp.expand(as_printed[k] - v) == 0 for k, v in DIFFERENCES.items())
+    same_map = all(is_zero(as_printed[k] - v) for k, v in DIFFERENCES.items())
     f = nine_equations()
     # Used consistently: undoing eq. 7 in eq. 6 gives back the raw differences of eq. 5.
     use_ok = all(
-        sp.expand(g.subs(as_printed) - (f[3 * (i - 1) + k] - f[3 * (j - 1) + k])) == 0
+        is_zero(g.subs(as_printed) - (f[3 * (i - 1) + k] - f[3 * (j - 1) + k]))
         for i, j in PAIRS
         for k, g in enumerate(difference_equations()[(i, j)])
     )

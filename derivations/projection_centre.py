@@ -23,6 +23,7 @@ from derivations import symbols as s
 from derivations.cayley import rotation_matrix
 from derivations.collinearity import collinearity
 from derivations.configurations import Configuration, rational_configuration
+from derivations.exact import is_zero
 from derivations.verdicts import Verdict
 
 COUNTEREXAMPLE_SEED = rp.COUNTEREXAMPLE_SEED
@@ -109,10 +110,6 @@ def model_points() -> dict[sp.Symbol, sp.Expr]:
     return out
 
 
-def _zero_on_model(m: sp.Matrix) -> bool:
-    return m.xreplace(model_points()).applyfunc(sp.cancel) == sp.zeros(*m.shape)
-
-
 @cache
 def centroid_defect() -> sp.Matrix:
     """(1/3) R Σ (λ_i − λ̄)(v_i − v̄): what the plain-centroid reading adds to X_0 (derived)."""
@@ -139,20 +136,19 @@ def proofs() -> dict[str, bool]:
     * ``centroid_defect``: X̄ − λ̄ R v̄ − X_0 = (1/3) R Σ(λ_i − λ̄)(v_i − v̄) identically.
     """
     X0 = s.centre()
-    per_point = all(_zero_on_model(centre_from_point(i) - X0) for i in s.INDICES)
+    on_model = model_points()
+    per_point = all(is_zero((centre_from_point(i) - X0).xreplace(on_model)) for i in s.INDICES)
     printed_pp = all(
-        (printed_centre(_point_values(i)) - centre_from_point(i)).applyfunc(sp.cancel)
-        == sp.zeros(3, 1)
-        for i in s.INDICES
+        is_zero(printed_centre(_point_values(i)) - centre_from_point(i)) for i in s.INDICES
     )
-    defect = (centroid_reading() - X0 - centroid_defect()).xreplace(model_points())
+    defect = (centroid_reading() - X0 - centroid_defect()).xreplace(on_model)
     return {
         "per_point": per_point,
         "printed_per_point": printed_pp,
         "matrix": cayley.compare_with_printed_eq16().agree,
-        "average": _zero_on_model(centre_average() - X0),
-        "weighted_centroid": _zero_on_model(weighted_centroid_form() - X0),
-        "centroid_defect": defect.applyfunc(sp.cancel) == sp.zeros(3, 1),
+        "average": is_zero((centre_average() - X0).xreplace(on_model)),
+        "weighted_centroid": is_zero((weighted_centroid_form() - X0).xreplace(on_model)),
+        "centroid_defect": is_zero(defect),
     }
 
 

@@ -35,6 +35,7 @@ from derivations import symbols as s
 from derivations.cayley import rotation_matrix
 from derivations.collinearity import collinearity, difference_equations
 from derivations.configurations import Configuration, rational_configuration
+from derivations.exact import is_zero
 from derivations.verdicts import Verdict
 
 #: Row names of eq. 13 in the paper's order (three per pair of eq. 7).
@@ -98,10 +99,6 @@ def _cross_matrix(w: sp.Matrix) -> sp.Matrix:
     return s.skew(*w)
 
 
-def _is_zero(m: sp.Matrix) -> bool:
-    return m.applyfunc(lambda e: sp.expand(e)) == sp.zeros(*m.shape)
-
-
 @cache
 def structure_identities() -> dict[str, bool]:
     """Identities proved by expansion to zero (polynomial identities in all data symbols).
@@ -119,7 +116,7 @@ def structure_identities() -> dict[str, bool]:
     for k, pair in enumerate(s.PAIRS):
         d, u, w = pair_vectors(pair)
         block = slice(3 * k, 3 * k + 3)
-        rows_ok &= _is_zero(lhs[block, 0] - (d - u)) and _is_zero(A[block, :] + _cross_matrix(w))
+        rows_ok &= is_zero(lhs[block, 0] - (d - u)) and is_zero(A[block, :] + _cross_matrix(w))
         n_sum += 2 * u.cross(d)
         w_sum += w * w.T
         u_sum += u
@@ -128,12 +125,11 @@ def structure_identities() -> dict[str, bool]:
     eye = sp.eye(3)
     return {
         "rows": rows_ok,
-        "normal_matrix": _is_zero(normal_matrix() - (w_sum.trace() * eye - w_sum)),
-        "normal_vector": _is_zero(normal_vector() - n_sum),
-        "cycle": _is_zero(u_sum) and _is_zero(d_sum),
-        "skew_is_cross": _is_zero(s.skew() * q - _unknowns().cross(q)),
-        "i_plus_r": (eye + rotation_matrix() - 2 * (eye - s.skew()).inv()).applyfunc(sp.cancel)
-        == sp.zeros(3, 3),
+        "normal_matrix": is_zero(normal_matrix() - (w_sum.trace() * eye - w_sum)),
+        "normal_vector": is_zero(normal_vector() - n_sum),
+        "cycle": is_zero(u_sum) and is_zero(d_sum),
+        "skew_is_cross": is_zero(s.skew() * q - _unknowns().cross(q)),
+        "i_plus_r": is_zero(eye + rotation_matrix() - 2 * (eye - s.skew()).inv()),
     }
 
 
@@ -156,7 +152,7 @@ def consistent_on_model() -> bool:
     """
     lhs, A = observation_equations()
     residual = (lhs - A * _unknowns()).xreplace(model_substitution())
-    return residual.applyfunc(sp.cancel) == sp.zeros(9, 1)
+    return is_zero(residual)
 
 
 # --- the printed equations against the derived ones --------------------------------------
@@ -290,7 +286,7 @@ def _printed_is_mirror(seed: int = COUNTEREXAMPLE_SEED) -> bool:
     abc = solve_rotation_parameters(data, form="printed")
     consistent = observation_residual(data, abc, form="printed") == sp.zeros(9, 1)
     r = rotation_matrix().xreplace(dict(zip(s.CAYLEY, abc, strict=True)))
-    return consistent and (r - mirror_rotation(config)).applyfunc(sp.cancel) == sp.zeros(3)
+    return consistent and is_zero(r - mirror_rotation(config))
 
 
 # --- conditioning --------------------------------------------------------------------------
@@ -333,11 +329,11 @@ def rank_identities() -> dict[str, bool]:
         w = pair_vectors(pair)[2]
         cr = w.cross(q)
         total += cr.dot(cr)
-    quad = sp.expand((q.T * normal_matrix() * q)[0] - total) == 0
+    quad = is_zero((q.T * normal_matrix() * q)[0] - total)
     i_minus_s = sp.eye(3) - s.skew()
     vec = _unknowns()
     gram = i_minus_s.T * i_minus_s - ((1 + vec.dot(vec)) * sp.eye(3) - vec * vec.T)
-    return {"quadratic_form": quad, "gram_i_minus_s": _is_zero(gram)}
+    return {"quadratic_form": quad, "gram_i_minus_s": is_zero(gram)}
 
 
 def collinear_configuration(seed: int) -> Configuration:
@@ -508,7 +504,7 @@ def corrected_summation_forms() -> tuple[dict[str, sp.Expr], sp.Matrix, bool]:
     n_sum = 2 * sum(
         (n_w.applyfunc(lambda e, p=p: _instantiate(e, p)) for p in s.PAIRS), sp.zeros(3, 1)
     )
-    ok = _is_zero(N_sum - normal_matrix()) and _is_zero(n_sum - normal_vector())
+    ok = is_zero(N_sum - normal_matrix()) and is_zero(n_sum - normal_vector())
     return entries, n_w, ok
 
 

@@ -27,6 +27,7 @@ import sympy as sp
 
 from derivations import collinearity, printed
 from derivations.configurations import Configuration, rational_configuration
+from derivations.exact import is_zero
 from derivations.symbols import PAIRS, Xd, Yd, Zd, a, b, c, lam, x, y, z
 from derivations.verdicts import Verdict, holds_if_proved
 
@@ -42,7 +43,7 @@ def denominator(pair: Pair) -> sp.Expr:
     """
     fx, fy, _ = collinearity.difference_equations()[pair]
     d = sp.expand(fx).coeff(b)
-    if sp.expand(sp.expand(fy).coeff(a) + d) != 0:
+    if not is_zero(sp.expand(fy).coeff(a) + d):
         raise RuntimeError("eq. 8: b in row 1 and a in row 2 have different coefficients")
     return d
 
@@ -87,7 +88,7 @@ def eq9(pair: Pair) -> Eq9:
     A = poly.coeff_monomial(a)
     B = -poly.coeff_monomial(b)
     rhs = -poly.coeff_monomial(1)
-    if sp.expand(a * A - b * B - rhs - fz) != 0:
+    if not is_zero(a * A - b * B - rhs - fz):
         raise RuntimeError("eq. 9: the split does not reproduce the difference equation")
     return Eq9(A, B, rhs)
 
@@ -109,7 +110,7 @@ def eq10(pair: Pair) -> sp.Expr:
     out = nine.A * numerators["a"] - nine.B * numerators["b"] - nine.rhs * d
     # the same thing as substituting eq. 8 into eq. 9 and multiplying by D_ij
     direct = nine.residual().subs({a: sol["a"], b: sol["b"]}, simultaneous=True) * d
-    if sp.cancel(direct - out) != 0:
+    if not is_zero(direct - out):
         raise RuntimeError("eq. 10: clearing the denominator changed the equation")
     return out
 
@@ -205,7 +206,7 @@ def cosine_form_matches_eq12() -> bool:
     """True iff the cosine form under its substitution expands to the derived eq. 12."""
     form = cosine_form()
     return all(
-        sp.expand(g.subs(form.substitution) - e) == 0
+        is_zero(g.subs(form.substitution) - e)
         for g, e in zip(form.system, scale_factor_system(), strict=True)
     )
 
@@ -322,10 +323,6 @@ def _residual(e: sp.Eq) -> sp.Expr:
     return e.lhs - e.rhs
 
 
-def _zero(e: sp.Expr) -> bool:
-    return sp.expand(sp.cancel(e)) == 0
-
-
 @cache
 def misprint_factor(number: str, pair: Pair) -> sp.Expr:
     """Factored (printed − derived) residual of eq. 9, 10 or 11 for ``pair``.
@@ -389,9 +386,9 @@ def _eq8_verdict() -> Verdict:
     ok &= all(e == 0 for e in degenerate["eq12"])
     # the stated 0/0 and the stated form of D_ij
     ok &= degenerate["a_numerator"] == 0 and degenerate["b_numerator"] == 0
-    ok &= all(_zero(denominator(p) - (Zd[p] - (lam[p[0]] - lam[p[1]]) * z)) for p in PAIRS)
+    ok &= all(is_zero(denominator(p) - (Zd[p] - (lam[p[0]] - lam[p[1]]) * z)) for p in PAIRS)
     ok &= all(
-        _zero(printed.equation("8")[_k(p)][key].rhs - eq8(p)[key])
+        is_zero(printed.equation("8")[_k(p)][key].rhs - eq8(p)[key])
         for p in PAIRS
         for key in ("a", "b")
     )
@@ -421,12 +418,12 @@ def _erratum_or_unchecked(
     proof: str,
     stated_factor: Callable[[Pair], sp.Expr] | None = None,
 ) -> Verdict:
-    corr_ok = all(_zero(_residual(e) - d) for e, d in zip(corrected, derived, strict=True))
+    corr_ok = all(is_zero(_residual(e) - d) for e, d in zip(corrected, derived, strict=True))
     printed_wrong = all(misprint_factor(number, p) != 0 for p in PAIRS)
     if stated_factor is not None:  # printed − derived is what the proof text says, up to sign
         printed_wrong &= all(
-            _zero(misprint_factor(number, p) - stated_factor(p))
-            or _zero(misprint_factor(number, p) + stated_factor(p))
+            is_zero(misprint_factor(number, p) - stated_factor(p))
+            or is_zero(misprint_factor(number, p) + stated_factor(p))
             for p in PAIRS
         )
     if number in ("9", "10"):
@@ -502,13 +499,13 @@ def eq12_consistency() -> dict[str, bool]:
     derived = scale_factor_system()
     return {
         "printed_equals_derived": all(
-            _zero(printed_residual("12", p) - d) for p, d in zip(PAIRS, derived, strict=True)
+            is_zero(printed_residual("12", p) - d) for p, d in zip(PAIRS, derived, strict=True)
         ),
         "equals_corrected_eq11": all(
-            _zero(_residual(corrected_eq11(p)) - printed_residual("12", p)) for p in PAIRS
+            is_zero(_residual(corrected_eq11(p)) - printed_residual("12", p)) for p in PAIRS
         ),
         "differs_from_printed_eq11": all(
-            not _zero(printed_residual("11", p) - printed_residual("12", p)) for p in PAIRS
+            not is_zero(printed_residual("11", p) - printed_residual("12", p)) for p in PAIRS
         ),
         "holds_on_model": all(e == 0 for e in model_geometry_identities()),
         "grunert": cosine_form_matches_eq12(),

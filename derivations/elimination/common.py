@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from derivations.exact import is_zero
+
 
 def primitive_in(expr: sp.Expr, var: sp.Symbol) -> tuple[sp.Expr, sp.Poly]:
     """Split ``expr`` into its content with respect to ``var`` and the primitive part.
@@ -32,7 +34,7 @@ def ratio_if_proportional(p: sp.Poly, q: sp.Poly, var: sp.Symbol) -> sp.Expr | N
     p, q = sp.Poly(p.as_expr(), var), sp.Poly(q.as_expr(), var)
     if p.degree() != q.degree():
         return None
-    if sp.expand(p.as_expr() * q.LC() - p.LC() * q.as_expr()) != 0:
+    if not is_zero(p.as_expr() * q.LC() - p.LC() * q.as_expr()):
         return None
     return sp.cancel(p.LC() / q.LC())
 

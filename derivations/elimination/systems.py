@@ -23,6 +23,7 @@ from functools import cache
 import sympy as sp
 
 from derivations import scale_factors
+from derivations.exact import is_zero
 from derivations.symbols import PAIRS, Xd, Yd, Zd, image_vector, lam, x, y, z
 
 Pair = tuple[int, int]
@@ -87,14 +88,14 @@ def gram_matches_eq12() -> bool:
     """
     vals = gram_values()
     same = all(
-        sp.expand(g.subs(vals) - e) == 0
+        is_zero(g.subs(vals) - e)
         for g, e in zip(gram_system(), scale_factors.scale_factor_system(), strict=True)
     )
     # g_ii occurs in two pairs: the value kept must fit both (checked by `same`); the values
     # themselves must be v_i · v_j and |P_i − P_j|²:
     v = {i: image_vector(i) for i in (1, 2, 3)}
-    dots = all(sp.expand(vals[gram(i, j)] - v[i].dot(v[j])) == 0 for (i, j) in GRAM)
-    dist = all(sp.expand(vals[D[p]] - (Xd[p] ** 2 + Yd[p] ** 2 + Zd[p] ** 2)) == 0 for p in PAIRS)
+    dots = all(is_zero(vals[gram(i, j)] - v[i].dot(v[j])) for (i, j) in GRAM)
+    dist = all(is_zero(vals[D[p]] - (Xd[p] ** 2 + Yd[p] ** 2 + Zd[p] ** 2)) for p in PAIRS)
     return same and dots and dist
 
 
@@ -119,7 +120,7 @@ def cosine_matches_gram() -> bool:
     """Proof that :func:`cosine_to_gram` turns the cosine form into the Gram form exactly."""
     sub = cosine_to_gram()
     return all(
-        sp.expand(c.subs(sub) - g) == 0 for c, g in zip(cosine_system(), gram_system(), strict=True)
+        is_zero(c.subs(sub) - g) for c, g in zip(cosine_system(), gram_system(), strict=True)
     )
 
 
