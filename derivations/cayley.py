@@ -246,9 +246,15 @@ def quaternion_residuals() -> tuple[sp.Matrix, sp.Matrix]:
 # --- axis-angle (Rodrigues) ------------------------------------------------------------------
 
 
-def rodrigues(s_: sp.Expr = sin_t, c_: sp.Expr = cos_t) -> sp.Matrix:
-    """R(n, θ) = I + sin θ K + (1 − cos θ) K², K = S(n) of eq. 3 for the unit axis n."""
-    k = skew(n1, n2, n3)
+def rodrigues(
+    s_: sp.Expr = sin_t, c_: sp.Expr = cos_t, axis: tuple[sp.Expr, ...] = (n1, n2, n3)
+) -> sp.Matrix:
+    """R(n, θ) = I + sin θ K + (1 − cos θ) K², K = S(n) of eq. 3 for the unit axis n.
+
+    ``axis`` defaults to the symbolic n = (n1, n2, n3); a fixed unit vector (a coordinate
+    axis: :func:`derivations.classical.elementary_rotation`) gives that axis' rotation.
+    """
+    k = skew(*axis)
     return sp.eye(3) + s_ * k + (1 - c_) * k * k
 
 

@@ -6,13 +6,15 @@ linearises them by a first-order Taylor series in the six exterior orientation p
 (X0, Y0, Z0, ω, φ, κ) and iterates from approximate values. Everything here is built by sympy
 from eq. 1 (:func:`derivations.collinearity.collinearity`'s model, ``symbols.image_vector``):
 
-* :func:`elementary_rotation` — right-handed rotation about a coordinate axis, from the
-  Rodrigues series of the generator ``skew(e_k)`` (the skew matrix of eq. 3 at a unit vector);
+* :func:`elementary_rotation` — right-handed rotation about a coordinate axis:
+  :func:`derivations.cayley.rodrigues` at the unit vector e_k (K = ``skew(e_k)``, the skew
+  matrix of eq. 3; proved there to be exp(θK));
 * :func:`opk_rotation` — R = R_X(ω) R_Y(φ) R_Z(κ) (image → object), the convention of
   :mod:`resection.rotations` (checked there numerically against this product);
 * :func:`camera_vector` — u = Rᵀ (X − X0), eq. 1 multiplied by Rᵀ: u = λ (x, y, −z);
 * :func:`collinearity_equations` — the third row gives λ = −u₃/z; the first two then give
-  x = −z u₁/u₃, y = −z u₂/u₃. :func:`collinearity_check` proves that these satisfy eq. 1;
+  x = −z u₁/u₃, y = −z u₂/u₃ (:func:`derivations.collinearity.luhmann_form` with this R).
+  :func:`collinearity_check` proves that these satisfy eq. 1;
 * :func:`design_matrix` — the 2×6 Jacobian ∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) of one point
   (``sympy.Matrix.jacobian``): the coefficients of the Taylor-linearised observation equations.
 
@@ -26,6 +28,7 @@ from functools import cache
 
 import sympy as sp
 
+from derivations import cayley
 from derivations import symbols as s
 
 #: The three angles of the ω-φ-κ convention.
@@ -48,15 +51,12 @@ TRIG = {**{sp.cos(a): COS[a] for a in ANGLES}, **{sp.sin(a): SIN[a] for a in ANG
 def elementary_rotation(angle: sp.Expr, axis: int) -> sp.Matrix:
     """Right-handed rotation by ``angle`` about coordinate axis 0 (X), 1 (Y) or 2 (Z).
 
-    exp(θK) = I + sin θ K + (1 − cos θ) K² for K = skew(e_axis) (eq. 3's S at a unit vector;
-    K³ = −K makes the series close), so nothing is typed entry by entry.
+    Rodrigues' form exp(θK) = I + sin θ K + (1 − cos θ) K² (:func:`cayley.rodrigues`, proved
+    there for every unit axis) at the unit vector e_axis, so nothing is typed entry by entry.
     """
     e = [0, 0, 0]
     e[axis] = 1
-    k = s.skew(*e)
-    if (k**3 + k) != sp.zeros(3, 3):
-        raise RuntimeError("generator does not satisfy K³ = −K")
-    return sp.eye(3) + sp.sin(angle) * k + (1 - sp.cos(angle)) * k * k
+    return cayley.rodrigues(sp.sin(angle), sp.cos(angle), tuple(e))
 
 
 @cache
@@ -93,6 +93,9 @@ def collinearity_equations() -> tuple[sp.Expr, sp.Expr]:
     """(x, y) as functions of the object point and the six unknowns.
 
     From u = λ (x, y, −z): the third row gives λ = −u₃/z, the first two x = u₁/λ, y = u₂/λ.
+    The same equations as :func:`collinearity.luhmann_form` with this R (a test checks they
+    cancel to each other), kept in this expression form: the generated kernel is printed from
+    it, and Luhmann's −z u₁/u₃ would print a different (equal) expression.
     """
     u = camera_vector()
     lam = sp.solve(sp.Eq(u[2], -s.z * sp.Symbol("lam")), sp.Symbol("lam"))[0]

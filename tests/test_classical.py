@@ -14,6 +14,9 @@ import sympy as sp
 
 from derivations import classical as cl
 from derivations import codegen_classical
+from derivations import symbols as sym
+from derivations.collinearity import luhmann_form
+from derivations.exact import is_zero
 from resection import resect_classical, rotations
 from resection.classical import collinearity, statistics
 
@@ -59,6 +62,14 @@ def test_opk_rotation_orthogonal_and_matches_runtime_convention() -> None:
 
 def test_collinearity_equations_solve_eq_1() -> None:
     assert cl.collinearity_check() == sp.zeros(3, 1)
+
+
+def test_collinearity_equations_are_luhmanns_form_with_the_opk_rotation() -> None:
+    # the same elimination of λ as derivations.collinearity (written there for point i)
+    generic = {sym.X[1]: cl.Xp, sym.Y[1]: cl.Yp, sym.Z[1]: cl.Zp}
+    luhmann = luhmann_form(1, cl.opk_rotation())
+    for ours, theirs in zip(cl.collinearity_equations(), luhmann, strict=True):
+        assert is_zero(cl.to_trig_symbols(ours - theirs.xreplace(generic)))
 
 
 def test_design_matrix_is_the_jacobian_of_the_collinearity_equations() -> None:
