@@ -14,9 +14,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import sympy as sp
 
+from derivations.configurations import rational_configuration
 from resection import Pose, resect, resect_classical, rotations
-from resection.resect import refine, reproject, triple_scores
+from resection.classical import image_residuals, reproject
+from resection.resect import refine, triple_scores
 
 DATA = Path(__file__).parent / "data"
 Z = 150.0
@@ -85,6 +88,54 @@ def test_axis_flip_to_opencv_projects_the_same_image(seed: int) -> None:
     assert np.abs(pix.reshape(-1, 2) - _to_pixels(xy)).max() < 1e-9
     ours, lam = reproject(rot, centre, objects, Z)
     assert np.abs(ours - xy).max() < 1e-10 and np.all(lam > 0)
+
+
+def _exact_projection(rotation: sp.Matrix, centre, point, z) -> tuple[sp.Rational, ...]:
+    """(x, y, λ) of eq. 1 in exact arithmetic: solve X − X0 = λ R (x, y, −z) for (λx, λy, λ)
+    (a linear solve, not Rᵀ; R is exact)."""
+    v = rotation.LUsolve(sp.Matrix(point) - sp.Matrix(centre))  # = λ (x, y, −z)
+    lam = -v[2] / z
+    return v[0] / lam, v[1] / lam, lam
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_reproject_against_exact_rational_instances_of_eq1(seed: int) -> None:
+    # exact instances of eq. 1 (rational Cayley rotation, centre, λ, image, z): object points
+    # built forward by X = X0 + λ R (x, y, −z); the projection must return (x, y) and λ
+    cfg = rational_configuration(seed)
+    rot = np.array(cfg.rotation, dtype=float)
+    centre, objects = np.array(cfg.centre, dtype=float), np.array(cfg.objects, dtype=float)
+    z = float(cfg.camera_constant)
+    xy, lam = reproject(rot, centre, objects, z)
+    np.testing.assert_allclose(xy, np.array(cfg.image, dtype=float), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(lam, np.array(cfg.scales, dtype=float), rtol=1e-13)
+    # residuals of eq. 1 at that pose: observed − computed, zero here, and their sign
+    shifted = np.array(cfg.image, dtype=float) + np.array([0.25, -0.5])
+    v, _ = image_residuals(rot, centre, shifted, objects, z)
+    np.testing.assert_allclose(v, np.tile([0.25, -0.5], (3, 1)), atol=1e-12)
+
+
+def test_reproject_batched_poses_and_points_behind_against_exact_projection() -> None:
+    # poses (m, 3, 3), (m, 3) against one point set, each pose checked exactly; one point is
+    # put behind the camera of pose 0 at λ = −3 (it must come out negative, not dropped)
+    cfgs = [rational_configuration(seed) for seed in range(4)]
+    base = cfgs[0]
+    behind = tuple(
+        sp.Matrix(base.centre) - 3 * base.rotation * sp.Matrix([1, 2, -base.camera_constant])
+    )
+    points = [*base.objects, behind, *cfgs[1].objects]
+    z = base.camera_constant
+    ref = np.array(
+        [[_exact_projection(c.rotation, c.centre, p, z) for p in points] for c in cfgs],
+        dtype=float,
+    )
+    rot = np.array([np.array(c.rotation, dtype=float) for c in cfgs])
+    centre = np.array([np.array(c.centre, dtype=float) for c in cfgs])
+    xy, lam = reproject(rot, centre, np.array(points, dtype=float), float(z))
+    assert xy.shape == (4, 7, 2) and lam.shape == (4, 7)
+    np.testing.assert_allclose(lam, ref[..., 2], rtol=1e-12)
+    np.testing.assert_allclose(xy, ref[..., :2], rtol=1e-12, atol=1e-12)
+    assert lam[0, 3] == pytest.approx(-3.0, rel=1e-14) and np.all(lam[0, :3] > 0)
 
 
 # ----------------------------------------------------------------- exact recovery
@@ -174,8 +225,8 @@ def test_agrees_with_opencv_solvepnp_iterative_on_noisy_data(seed: int) -> None:
     depth = np.linalg.norm(objects.mean(axis=0) - centre)
     assert np.linalg.norm(ours.centre - cv.centre) < 1e-7 * depth
     # same minimum: our cost is not larger than OpenCV's
-    cv_xy, _ = reproject(cv.rotation, cv.centre, objects, Z)
-    assert np.sum(ours.residuals**2) <= np.sum((noisy - cv_xy) ** 2) * (1 + 1e-9)
+    cv_residuals, _ = image_residuals(cv.rotation, cv.centre, noisy, objects, Z)
+    assert np.sum(ours.residuals**2) <= np.sum(cv_residuals**2) * (1 + 1e-9)
 
 
 REAL = [

@@ -22,6 +22,10 @@ camera (λ ≤ 0). The result says which (``converged``) — it never pretends.
 Statistics of every result: residuals v = observed − computed (n, 2), σ0 = √(vᵀv / (2n − 6))
 and the covariance σ0² (AᵀA)⁻¹ of (X0, Y0, Z0, ω, φ, κ) (angles in radians), A at the
 solution (``None`` when 2n − 6 = 0).
+
+Every residual of the runtime (here, in :mod:`resection.resect` and its refinement) is
+:func:`image_residuals`, i.e. the projection :func:`reproject` of eq. 1; the generated kernel
+supplies the design matrices (and the classical iteration's own linearisation).
 """
 
 from __future__ import annotations
@@ -122,6 +126,31 @@ def object_spread(objects: Array) -> float:
     return float(np.sqrt(np.mean(np.sum((objects - objects.mean(axis=0)) ** 2, axis=1))))
 
 
+def reproject(rotation: Array, centre: Array, objects: Array, z: float) -> tuple[Array, Array]:
+    """Computed image coordinates (..., n, 2) and scale factors λ (..., n) of the object points
+    (n, 3) at poses R (..., 3, 3), X0 (..., 3): eq. 1 solved for the image point.
+
+    Eq. 1, X = X0 + λ R (x, y, −z)ᵀ, multiplied by Rᵀ: u = Rᵀ (X − X0) = λ (x, y, −z), so
+    λ = −u₃/z and (x, y) = (u₁, u₂)/λ — the collinearity equations x = −z u₁/u₃, y = −z u₂/u₃.
+    A point behind the camera has λ ≤ 0; its coordinates are still returned (±inf or NaN at
+    λ = 0), callers decide.
+    """
+    u = np.einsum("...ji,...nj->...ni", rotation, objects - centre[..., None, :])
+    lam = -u[..., 2] / z
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = u[..., :2] / lam[..., None]
+    return xy, lam
+
+
+def image_residuals(
+    rotation: Array, centre: Array, image: Array, objects: Array, z: float
+) -> tuple[Array, Array]:
+    """Residuals v = observed − computed image coordinates (..., n, 2) of eq. 1 at poses
+    (..., 3, 3), (..., 3) (:func:`reproject`), and the scale factors λ (..., n)."""
+    xy, lam = reproject(rotation, centre, objects, z)
+    return image - xy, lam
+
+
 def collinearity(objects: Array, centre: Array, opk: Array, z: float) -> tuple[Array, Array, Array]:
     """Computed image coordinates (n, 2), scale factors λ (n,), design matrix (n, 2, 6).
 
@@ -145,16 +174,17 @@ def solve_normal(jac: Array, rhs: Array) -> Array:
     return step / norms
 
 
-def statistics(
-    image: Array, objects: Array, centre: Array, rotation: Array, z: float
-) -> tuple[Array, Array, float | None, Array | None]:
-    """(residuals (n, 2), λ (n,), σ0, covariance of (X0, Y0, Z0, ω, φ, κ)) at a pose."""
-    opk = rotations.matrix_to_opk(rotation, tol=1e-6)
-    xy, lam, jac = collinearity(objects, centre, opk, z)
-    residuals = image - xy
-    redundancy = 2 * image.shape[0] - 6
+def design_matrix(rotation: Array, centre: Array, objects: Array, z: float) -> Array:
+    """∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) (n, 2, 6) at the pose, ω-φ-κ those of R (generated kernel)."""
+    return collinearity(objects, centre, rotations.matrix_to_opk(rotation, tol=1e-6), z)[2]
+
+
+def precision(residuals: Array, jac: Array) -> tuple[float | None, Array | None]:
+    """(σ0, covariance of (X0, Y0, Z0, ω, φ, κ)) from the residuals (n, 2) and the design
+    matrix (n, 2, 6) at the solution; ``(None, None)`` at redundancy 2n − 6 ≤ 0."""
+    redundancy = 2 * residuals.shape[0] - 6
     if redundancy <= 0:
-        return residuals, lam, None, None
+        return None, None
     sigma0 = float(np.sqrt(np.sum(residuals**2) / redundancy))
     a = jac.reshape(-1, 6)
     norms = np.linalg.norm(a, axis=0)
@@ -163,6 +193,15 @@ def statistics(
     with np.errstate(all="ignore"):
         qn = np.linalg.pinv(an.T @ an)
     cov = sigma0**2 * qn / np.outer(norms, norms)
+    return sigma0, cov
+
+
+def statistics(
+    image: Array, objects: Array, centre: Array, rotation: Array, z: float
+) -> tuple[Array, Array, float | None, Array | None]:
+    """(residuals (n, 2), λ (n,), σ0, covariance of (X0, Y0, Z0, ω, φ, κ)) at a pose."""
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)
+    sigma0, cov = precision(residuals, design_matrix(rotation, centre, objects, z))
     return residuals, lam, sigma0, cov
 
 

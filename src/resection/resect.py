@@ -31,8 +31,11 @@ keeps the candidate with the most points whose reprojection error is ≤ ``thres
 errors of the inliers); refinement uses the inliers, the inlier set is re-evaluated once at
 the refined pose (and refined again if it changed).
 
-The statistics (residuals, σ0 with redundancy 2n − 6, covariance of (X0, Y0, Z0, ω, φ, κ))
-are those of :func:`resection.classical.statistics`, over the points used (the inliers).
+Residuals everywhere (scoring, refinement, result) are :func:`resection.classical.image_residuals`
+of eq. 1, computed once per pose: the refinement's right-hand side is the residual vector of
+the cost evaluation that accepted the pose; the result's residuals (all points) are also the
+ones σ0 (redundancy 2n − 6) and the covariance of (X0, Y0, Z0, ω, φ, κ) are formed from, over
+the points used (the inliers), by :func:`resection.classical.precision`.
 """
 
 from __future__ import annotations
@@ -48,9 +51,11 @@ from resection._validation import positive_int
 from resection.classical import (
     Resection,
     collinearity,
+    design_matrix,
+    image_residuals,
     object_spread,
+    precision,
     solve_normal,
-    statistics,
     validate,
 )
 from resection.p3p import p3p_batch
@@ -70,24 +75,16 @@ RANSAC_ITERATIONS = 200
 # ------------------------------------------------------------------------ reprojection
 
 
-def reproject(rotation: Array, centre: Array, objects: Array, z: float) -> tuple[Array, Array]:
-    """Image coordinates (..., n, 2) and λ (..., n) of object points for poses (..., 3, 3).
-
-    From eq. 1: u = Rᵀ (X − X0) = λ (x, y, −z), so λ = −u₃/z, x = u₁/λ, y = u₂/λ.
-    """
-    u = np.einsum("...ji,...nj->...ni", rotation, objects - centre[..., None, :])
-    lam = -u[..., 2] / z
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xy = u[..., :2] / lam[..., None]
-    return xy, lam
+def _point_errors(residuals: Array, lam: Array) -> Array:
+    """Reprojection error per point (..., n) from :func:`image_residuals`; inf behind the camera."""
+    with np.errstate(invalid="ignore"):
+        err = np.linalg.norm(residuals, axis=-1)
+    return np.where((lam > 0) & np.isfinite(err), err, np.inf)
 
 
 def _errors(rotation: Array, centre: Array, image: Array, objects: Array, z: float) -> Array:
     """Reprojection error per candidate and point (..., n); inf behind the camera."""
-    xy, lam = reproject(rotation, centre, objects, z)
-    with np.errstate(invalid="ignore"):
-        err = np.linalg.norm(xy - image, axis=-1)
-    return np.where((lam > 0) & np.isfinite(err), err, np.inf)
+    return _point_errors(*image_residuals(rotation, centre, image, objects, z))
 
 
 # ----------------------------------------------------------------------------- triples
@@ -133,11 +130,25 @@ def _candidates(
 # -------------------------------------------------------------------------- refinement
 
 
-def _cost(rotation: Array, centre: Array, image: Array, objects: Array, z: float) -> float:
-    xy, lam = reproject(rotation, centre, objects, z)
+def _fit(
+    rotation: Array, centre: Array, image: Array, objects: Array, z: float
+) -> tuple[Array, float]:
+    """Residuals (n, 2) at the pose and their sum of squares (inf if a point is behind)."""
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)
     if not np.all(lam > 0):
-        return np.inf
-    return float(np.sum((image - xy) ** 2))
+        return residuals, np.inf
+    return residuals, float(np.sum(residuals**2))
+
+
+def _local_design_matrix(rotation: Array, centre: Array, objects: Array, z: float) -> Array:
+    """(2n, 6) Jacobian of the image coordinates with respect to (ΔX0 in object space, δω, δφ,
+    δκ of R ← R · R_X(δω) R_Y(δφ) R_Z(δκ)): the generated kernel evaluated at δ = 0 in the
+    camera frame X' = Rᵀ(X − X0), pose (0, I) — no gimbal lock."""
+    zero = np.zeros(3)
+    _, _, jac = collinearity((objects - centre) @ rotation, zero, zero, z)
+    a = jac.reshape(-1, 6).copy()
+    a[:, :3] = a[:, :3] @ rotation.T  # ∂/∂X0 in object space: X0' = Rᵀ ΔX0
+    return a
 
 
 def refine(
@@ -152,16 +163,11 @@ def refine(
 
     Returns (R, X0, iterations, converged).
     """
-    zero = np.zeros(3)
     spread = object_spread(objects)
-    cost = _cost(rotation, centre, image, objects, z)
+    residuals, cost = _fit(rotation, centre, image, objects, z)
     for it in range(1, max_iterations + 1):
-        # the generated kernel in the current camera frame: X' = Rᵀ(X − X0), pose (0, I)
-        local = (objects - centre) @ rotation
-        xy, _, jac = collinearity(local, zero, zero, z)
-        a = jac.reshape(-1, 6).copy()
-        a[:, :3] = a[:, :3] @ rotation.T  # ∂/∂X0 in object space: X0' = Rᵀ ΔX0
-        step = solve_normal(a, (image - xy).reshape(-1))
+        a = _local_design_matrix(rotation, centre, objects, z)
+        step = solve_normal(a, residuals.reshape(-1))
         if not np.all(np.isfinite(step)):
             return rotation, centre, it - 1, False
         small = (
@@ -171,14 +177,14 @@ def refine(
         for _ in range(HALVINGS + 1):
             new_r = rotation @ rotations.opk_to_matrix(step[3:])
             new_c = centre + step[:3]
-            new_cost = _cost(new_r, new_c, image, objects, z)
+            new_residuals, new_cost = _fit(new_r, new_c, image, objects, z)
             accepted = new_cost <= cost or (small and new_cost < np.inf)
             if accepted:
                 break
             step = step / 2
         if not accepted:  # no step lowers the cost: at the minimum (to rounding)
             return rotation, centre, it - 1, True
-        rotation, centre, cost = new_r, new_c, new_cost
+        rotation, centre, residuals, cost = new_r, new_c, new_residuals, new_cost
         if small:
             return rotation, centre, it, True
     return rotation, centre, max_iterations, False
@@ -278,18 +284,18 @@ def resect(
         rotation, centre, iterations, converged = refine(
             rotation, centre, image[inliers], objects[inliers], z, max_iterations
         )
-        if ransac:
-            again = _errors(rotation, centre, image, objects, z) <= thr
-            if again.sum() >= 4 and not np.array_equal(again, inliers):
-                inliers = again
-                rotation, centre, more, converged = refine(
-                    rotation, centre, image[inliers], objects[inliers], z, max_iterations
-                )
-                iterations += more
-    residuals_in, _, sigma0, cov = statistics(image[inliers], objects[inliers], centre, rotation, z)
-    xy, lam = reproject(rotation, centre, objects, z)
-    residuals = image - xy
-    residuals[inliers] = residuals_in
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
+    if refine_pose and ransac:
+        again = _point_errors(residuals, lam) <= thr
+        if again.sum() >= 4 and not np.array_equal(again, inliers):
+            inliers = again
+            rotation, centre, more, converged = refine(
+                rotation, centre, image[inliers], objects[inliers], z, max_iterations
+            )
+            iterations += more
+            residuals, lam = image_residuals(rotation, centre, image, objects, z)  # new pose
+    jac = design_matrix(rotation, centre, objects[inliers], z)
+    sigma0, cov = precision(residuals[inliers], jac)
     return Resection(
         rotation=rotation,
         centre=centre,
