@@ -8,20 +8,18 @@ values, and an independent published solver run on the Mikhail–Bethel–McGlon
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
 import sympy as sp
+from helpers import load_textbook
 
+from derivations.classical import opencv_resection, textbook_approximations
 from derivations.configurations import rational_configuration
 from resection import Pose, resect, resect_classical, rotations
 from resection.classical import image_residuals, reproject
 from resection.resect import refine, triple_scores
 
-DATA = Path(__file__).parent / "data"
 Z = 150.0
 
 
@@ -37,13 +35,6 @@ def _scene(seed: int, n: int = 10, spin: float = 0.3, depth: tuple = (8.0, 11.0)
     return xy, objects, rot, centre
 
 
-def _load(name: str):
-    d = json.loads((DATA / name).read_text(encoding="utf-8"))
-    image = np.array([p["image"] for p in d["points"]], dtype=float)
-    objects = np.array([p["object"] for p in d["points"]], dtype=float)
-    return d, image, objects
-
-
 def _camera(z: float) -> np.ndarray:
     return np.array([[z, 0.0, 0.0], [0.0, z, 0.0], [0.0, 0.0, 1.0]])
 
@@ -51,30 +42,6 @@ def _camera(z: float) -> np.ndarray:
 def _to_pixels(image: np.ndarray) -> np.ndarray:
     """Eq. 1's image (x right, y up) → OpenCV pixels (u right, v down), principal point 0."""
     return np.c_[image[:, 0], -image[:, 1]]
-
-
-def _opencv(image, objects, z, guess: Pose | None = None) -> Pose:
-    """cv2.solvePnP (ITERATIVE) in a centred object frame (a translation, undone exactly)."""
-    origin = objects.mean(axis=0)
-    obj = objects - origin
-    args = {"flags": cv2.SOLVEPNP_ITERATIVE}
-    if guess is not None:
-        rvec, tvec = Pose(guess.rotation, guess.centre - origin).to_opencv()
-        args.update(rvec=rvec.reshape(3, 1), tvec=tvec.reshape(3, 1), useExtrinsicGuess=True)
-    ok, rvec, tvec = cv2.solvePnP(obj, _to_pixels(image), _camera(z), None, **args)
-    assert ok
-    pose = Pose.from_opencv(rvec, tvec)
-    return Pose(pose.rotation, pose.centre + origin)
-
-
-def _textbook_guess(image, objects, z) -> Pose:
-    """Approximate values as the textbooks form them: vertical photo, centre above the centroid
-    at the scale of the first image line, κ from the direction of that line."""
-    d_img, d_obj = image[1] - image[0], objects[1, :2] - objects[0, :2]
-    scale = np.linalg.norm(d_obj) / np.linalg.norm(d_img)
-    kappa = np.arctan2(d_obj[1], d_obj[0]) - np.arctan2(d_img[1], d_img[0])
-    centre = np.r_[objects[:, :2].mean(axis=0), objects[:, 2].mean() + scale * z]
-    return Pose(rotations.opk_to_matrix([0.0, 0.0, kappa]), centre)
 
 
 # -------------------------------------------------------------------- conventions
@@ -218,7 +185,7 @@ def test_agrees_with_opencv_solvepnp_iterative_on_noisy_data(seed: int) -> None:
     xy, objects, _, centre = _scene(seed, n=15, spin=0.8)
     noisy = xy + np.random.default_rng(100 + seed).normal(0, 0.02, xy.shape)
     ours = resect(noisy, objects, Z)
-    cv = _opencv(noisy, objects, Z)
+    cv = opencv_resection(noisy, objects, Z)
     assert ours.converged
     assert np.abs(ours.rotation - cv.rotation).max() < 1e-7
     # OpenCV's LM stops at its own tolerance: agreement to 1e-7 of the object distance
@@ -238,18 +205,18 @@ REAL = [
 
 @pytest.mark.parametrize("name", REAL)
 def test_real_data_agree_with_opencv_and_the_classical_method(name: str) -> None:
-    d, image, objects = _load(name)
+    d, image, objects = load_textbook(name)
     z = d["camera_constant"]
     ours = resect(image, objects, z, principal_point=d["principal_point"])
     assert ours.converged and ours.sigma0 is not None
-    guess = _textbook_guess(image, objects, z)
-    cv = _opencv(image, objects, z, guess)
+    c0, a0 = textbook_approximations(image, objects, z)
+    cv = opencv_resection(image, objects, z, guess=Pose(rotations.opk_to_matrix(a0), c0))
     spread = np.sqrt(np.mean(np.sum((objects - objects.mean(axis=0)) ** 2, axis=1)))
     assert np.abs(ours.rotation - cv.rotation).max() < 1e-7
     assert np.linalg.norm(ours.centre - cv.centre) < 1e-7 * spread
     start = d.get("approximate_values")
     if start is None:
-        start = {"centre": guess.centre, "omega_phi_kappa_rad": guess.opk}
+        start = {"centre": c0, "omega_phi_kappa_rad": a0}
     cl = resect_classical(image, objects, z, start["centre"], start["omega_phi_kappa_rad"])
     assert cl.converged and cl.iterations >= 3
     assert np.abs(ours.rotation - cl.rotation).max() < 1e-9
@@ -259,7 +226,7 @@ def test_real_data_agree_with_opencv_and_the_classical_method(name: str) -> None
 
 
 def test_mikhail_data_reproduce_the_independent_published_solution() -> None:
-    d, image, objects = _load("textbook_mikhail_bethel_mcglone_2001.json")
+    d, image, objects = load_textbook("textbook_mikhail_bethel_mcglone_2001.json")
     ref = d["third_party_result"]
     res = resect(image, objects, d["camera_constant"])
     # that solver (scipy leastsq) stops at ~1e-8 relative: compare at 1 mm and 1e-8 rad

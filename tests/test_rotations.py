@@ -12,6 +12,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
+from helpers import dewitt_m
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -111,30 +112,11 @@ def test_cayley_matrix_equals_quaternion_matrix() -> None:
 # --- ω-φ-κ convention -----------------------------------------------------------------------
 
 
-def wolf_dewitt_m(omega: float, phi: float, kappa: float) -> np.ndarray:
-    """Wolf & Dewitt's object-to-image M (printed element by element), an independent form."""
-    so, co, sp_, cp, sk, ck = (
-        np.sin(omega),
-        np.cos(omega),
-        np.sin(phi),
-        np.cos(phi),
-        np.sin(kappa),
-        np.cos(kappa),
-    )
-    return np.array(
-        [
-            [cp * ck, so * sp_ * ck + co * sk, -co * sp_ * ck + so * sk],
-            [-cp * sk, -so * sp_ * sk + co * ck, co * sp_ * sk + so * ck],
-            [sp_, -so * cp, co * cp],
-        ]
-    )
-
-
 def test_opk_is_transpose_of_wolf_dewitt_m() -> None:
     rng = np.random.default_rng(5)
     for omega, phi, kappa in rng.uniform(-3.0, 3.0, size=(20, 3)):
         r = rot.opk_to_matrix([omega, phi, kappa])
-        np.testing.assert_allclose(r.T, wolf_dewitt_m(omega, phi, kappa), atol=1e-15)
+        np.testing.assert_allclose(r.T, dewitt_m(omega, phi, kappa), atol=1e-15)
 
 
 def test_opk_elementary_senses() -> None:

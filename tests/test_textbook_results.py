@@ -17,24 +17,14 @@ Agreement is required to half a unit of the last printed digit.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
+from helpers import dewitt_m, load_textbook
 
 from resection import resect, rotations
 
-DATA = Path(__file__).parent / "data"
 # float rounding of the comparison itself, on top of half a unit of the last printed digit
 SLACK = 1e-12
-
-
-def _load(name: str):
-    d = json.loads((DATA / name).read_text(encoding="utf-8"))
-    image = np.array([p["image"] for p in d["points"]], dtype=float)
-    objects = np.array([p["object"] for p in d["points"]], dtype=float)
-    return d, image, objects
 
 
 def _half_unit(decimals: int) -> float:
@@ -42,20 +32,6 @@ def _half_unit(decimals: int) -> float:
 
 
 # ------------------------------------------------------------------ source conventions
-
-
-def dewitt_m(omega: float, phi: float, kappa: float) -> np.ndarray:
-    """Object → image matrix M of Dewitt's ``resect`` (its ``RotationMatrix()``, transcribed)."""
-    so, co = np.sin(omega), np.cos(omega)
-    sp, cp = np.sin(phi), np.cos(phi)
-    sk, ck = np.sin(kappa), np.cos(kappa)
-    return np.array(
-        [
-            [cp * ck, so * sp * ck + co * sk, -co * sp * ck + so * sk],
-            [-cp * sk, -so * sp * sk + co * ck, co * sp * sk + so * ck],
-            [sp, -so * cp, co * cp],
-        ]
-    )
 
 
 def zhang_r(phi: float, omega: float, kappa: float) -> np.ndarray:
@@ -102,7 +78,7 @@ def test_zhang_matrix_is_ry_of_minus_phi_rx_rz(seed: int) -> None:
 
 
 def test_wolf_dewitt_sample_reproduces_the_author_program_output() -> None:
-    d, image, objects = _load("textbook_wolf_dewitt_resect_sample.json")
+    d, image, objects = load_textbook("textbook_wolf_dewitt_resect_sample.json")
     ref = d["author_program_result"]
     tol = _half_unit(ref["precision"])
     res = resect(image, objects, d["camera_constant"], principal_point=d["principal_point"])
