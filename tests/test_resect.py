@@ -261,6 +261,23 @@ def test_ransac_rejects_blunders_deterministically() -> None:
     assert robust.sigma0 < 0.01
 
 
+@pytest.mark.parametrize("ransac", [False, True])
+def test_result_residuals_are_eq1_at_the_returned_pose_for_every_point(ransac: bool) -> None:
+    # one residual computation per result: residuals, λ and σ0 are those of image_residuals
+    # at the returned pose, for inliers and rejected points alike, bit for bit
+    xy, objects, _, _ = _scene(9, n=20, spin=0.5)
+    rng = np.random.default_rng(3)
+    noisy = xy + rng.normal(0, 0.005, xy.shape)
+    noisy[[2, 7]] += 4.0
+    pp = np.array([0.3, -0.2])
+    res = resect(noisy + pp, objects, Z, principal_point=pp, ransac=ransac)
+    v, lam = image_residuals(res.rotation, res.centre, noisy + pp - pp, objects, Z)
+    assert np.array_equal(res.residuals, v) and np.array_equal(res.scales, lam)
+    used = v[res.inliers]
+    assert res.sigma0 == np.sqrt(np.sum(used**2) / (2 * used.shape[0] - 6))
+    assert res.inliers.sum() == (18 if ransac else 20)
+
+
 # ------------------------------------------------------------------ triple scores
 
 
