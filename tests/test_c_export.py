@@ -114,7 +114,7 @@ def test_driver_constants_equal_the_numpy_backend() -> None:
         "BACKWARD_TOLERANCE", "BACKWARD_LIMIT", "MIN_SCALE_RATIO", "TWIN",
         "DUPLICATE_TOLERANCE", "CAYLEY_LIMIT", "KAPPA_LIMIT", "VANISHING", "STEP_TOLERANCE",
     )}  # fmt: skip
-    expected |= {"NEAR_REAL": quartic.NEAR_REAL, "POLISH_STEPS": quartic.POLISH_STEPS}
+    expected |= {"NEAR_REAL": quartic.NEAR_REAL, "CUBIC_NEWTON_STEPS": quartic.CUBIC_NEWTON_STEPS}
     expected["FALLBACK_INDEX"] = kernels.FALLBACK_INDEX
     assert set(expected) <= set(defines)
     for name, value in expected.items():

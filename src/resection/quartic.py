@@ -1,12 +1,13 @@
 """Real roots of cubics and quartics in closed form, vectorised (generic numerics, numpy).
 
 Used by :mod:`resection.p3p` for the eliminant of eq. 12. Ferrari's method through the
-resolvent cubic, then Newton polishing on the original polynomial. Roots of a complex pair
+resolvent cubic. The roots are not polished here: the caller's Newton steps on the λ system
+(eq. 12) polish λ, and with it the root, at no extra cost. Roots of a complex pair
 whose imaginary part is small relative to the root are returned as *candidates* (their real
 part): near a double root rounding can turn two close real roots into a complex pair, and the
 caller's polish on the λ system decides whether a real solution is there. Such a pair
-α ± iβ is returned as the two starts α − β and α + β, not polished (|f| decreases towards
-α, which would merge the two starts into one).
+α ± iβ is returned as the two starts α − β and α + β (a Newton step on the quartic would
+pull both towards α and merge them).
 """
 
 from __future__ import annotations
@@ -18,26 +19,28 @@ Array = NDArray[np.float64]
 
 #: A complex pair y = α ± iβ counts as a real candidate α when β ≤ NEAR_REAL · (1 + |α|).
 NEAR_REAL = 1e-2
-#: Newton steps on the quartic per real root (each kept only if it reduces |f|); the caller's
-#: Newton steps on the λ system (eq. 12) finish the polishing.
-POLISH_STEPS = 1
+#: Newton steps on the resolvent cubic after the closed form (the cubic root only has to be
+#: good enough for Ferrari's quadratics; the caller's Newton steps on eq. 12 polish the result).
+CUBIC_NEWTON_STEPS = 1
 
 
 def cubic_largest_root(b: Array, c: Array, d: Array) -> Array:
     """The largest real root of x³ + b x² + c x + d (Cardano / trigonometric, then Newton)."""
-    p = c - b * b / 3.0
-    q = (2.0 * b * b / 27.0 - c / 3.0) * b + d
-    disc = 0.25 * q * q + p * p * p / 27.0
+    # (multiplications by the constant reciprocals, as in the generated C, where a division by
+    # 3 or 27 is a true division)
+    p = c - b * b * (1.0 / 3.0)
+    q = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d
+    disc = 0.25 * q * q + p * p * p * (1.0 / 27.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         # Cardano with one cube root: the larger-magnitude term, the other from their product
         big = -0.5 * q - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q)
         w = np.cbrt(big)
         one = np.where(w != 0, w - p / (3.0 * np.where(w != 0, w, 1.0)), 0.0)
-        rho = np.sqrt(np.maximum(-p / 3.0, 0.0))
+        rho = np.sqrt(np.maximum(p * (-1.0 / 3.0), 0.0))
         cosarg = np.clip(np.where(rho > 0, -0.5 * q / (rho * rho * rho), 0.0), -1.0, 1.0)
-        three = 2.0 * rho * np.cos(np.arccos(cosarg) / 3.0)
-    x = np.where(disc > 0, one, three) - b / 3.0
-    for _ in range(2):
+        three = 2.0 * rho * np.cos(np.arccos(cosarg) * (1.0 / 3.0))
+    x = np.where(disc > 0, one, three) - b * (1.0 / 3.0)
+    for _ in range(CUBIC_NEWTON_STEPS):
         f = ((x + b) * x + c) * x + d
         df = (3.0 * x + 2.0 * b) * x + c
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -72,7 +75,7 @@ def quartic_roots(e4: Array, e3: Array, e2: Array, e1: Array, e0: Array) -> tupl
         s2 = np.sqrt(2.0 * m)
         # q/(2√(2m)) written without the division: (q/(2√(2m)))² = (m + p/2)² − r
         t = np.copysign(np.sqrt(np.maximum((m + 0.5 * p) ** 2 - r, 0.0)), q)
-        roots, ok, pair = [], [], []
+        roots, ok = [], []
         for sign in (-1.0, 1.0):
             bq = sign * s2
             cq = 0.5 * p + m - sign * t
@@ -90,22 +93,8 @@ def quartic_roots(e4: Array, e3: Array, e2: Array, e1: Array, e0: Array) -> tupl
             near = ~real & (0.5 * sd <= NEAR_REAL * (1.0 + np.abs(0.5 * bq)))
             roots += [y1, y2]
             ok += [real | near] * 2
-            pair += [~real] * 2
         w = np.stack(roots, axis=-1) - 0.25 * b[..., None]
         u = np.where(flip[..., None], 1.0 / w, w)
         good = np.stack(ok, axis=-1) & np.isfinite(u) & (c4 != 0)[..., None]
         u = np.where(good, u, 0.0)
-        a4, a3, a2, a1, a0 = (v[..., None] for v in (e4, e3, e2, e1, e0))
-        # Newton polish; a step is kept only if it reduces |f| (near a double root a raw
-        # Newton step can jump far away). Not for the starts α ± β of a near-real pair: there
-        # |f| decreases towards α, which would merge the two starts into one
-        f = (((a4 * u + a3) * u + a2) * u + a1) * u + a0
-        single = good & ~np.stack(pair, axis=-1)
-        for _ in range(POLISH_STEPS):
-            df = ((4.0 * a4 * u + 3.0 * a3) * u + 2.0 * a2) * u + a1
-            cand = u - np.where(df != 0, f / df, 0.0)
-            fc = (((a4 * cand + a3) * cand + a2) * cand + a1) * cand + a0
-            keep = single & np.isfinite(cand) & (np.abs(fc) < np.abs(f))
-            u = np.where(keep, cand, u)
-            f = np.where(keep, fc, f)
     return u, good

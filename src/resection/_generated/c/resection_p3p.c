@@ -407,18 +407,19 @@ static void pose(const double in[22], double out[18])
 #define RP3P_KAPPA_LIMIT 1e-6
 #define RP3P_VANISHING 1e-6
 #define RP3P_NEAR_REAL 1e-2
-#define RP3P_POLISH_STEPS 1
+#define RP3P_CUBIC_NEWTON_STEPS 1
 #define RP3P_STEP_TOLERANCE 1e-14
 
 static const double rp3p_signs[4][3] = {
     {1.0, 1.0, 1.0}, {1.0, -1.0, -1.0}, {-1.0, 1.0, -1.0}, {-1.0, -1.0, 1.0}};
 
-/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, two Newton steps). */
+/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, one Newton step). */
 static double rp3p_cubic_largest_root(double b, double c, double d)
 {
-    const double p = c - b * b / 3.0;
-    const double q = (2.0 * b * b / 27.0 - c / 3.0) * b + d;
-    const double disc = 0.25 * q * q + p * p * p / 27.0;
+    /* (constant reciprocals: a division by 3 or 27 costs a true division in IEEE C) */
+    const double p = c - b * b * (1.0 / 3.0);
+    const double q = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d;
+    const double disc = 0.25 * q * q + p * p * p * (1.0 / 27.0);
     double x;
     int it;
     if (disc > 0) {
@@ -427,13 +428,13 @@ static double rp3p_cubic_largest_root(double b, double c, double d)
         const double w = cbrt(big);
         x = w != 0 ? w - p / (3.0 * w) : 0.0;
     } else {
-        const double rho = sqrt(p < 0 ? -p / 3.0 : 0.0);
+        const double rho = sqrt(p < 0 ? p * (-1.0 / 3.0) : 0.0);
         double ca = rho > 0 ? -0.5 * q / (rho * rho * rho) : 0.0;
         ca = ca > 1.0 ? 1.0 : (ca < -1.0 ? -1.0 : ca);
-        x = 2.0 * rho * cos(acos(ca) / 3.0);
+        x = 2.0 * rho * cos(acos(ca) * (1.0 / 3.0));
     }
-    x -= b / 3.0;
-    for (it = 0; it < 2; ++it) {
+    x -= b * (1.0 / 3.0);
+    for (it = 0; it < RP3P_CUBIC_NEWTON_STEPS; ++it) {
         const double f = ((x + b) * x + c) * x + d;
         const double df = (3.0 * x + 2.0 * b) * x + c;
         if (df != 0) {
@@ -444,11 +445,12 @@ static double rp3p_cubic_largest_root(double b, double c, double d)
     return x;
 }
 
-/* Real roots and near-real candidates of e[0] u^4 + ... + e[4] (Ferrari, then Newton). */
+/* Real roots and near-real candidates of e[0] u^4 + ... + e[4] (Ferrari). Not polished: the
+ * Newton steps on eq. 12 that follow polish lambda, and with it u, at no extra cost. */
 static int rp3p_quartic_roots(const double e[5], double roots[4])
 {
     double b, c, d, ee, bb, p, q, r, m, s2, t, k[5], inv;
-    int n = 0, sgn, i, it, flip, pair[4] = {0, 0, 0, 0};
+    int n = 0, sgn, i, flip;
     if (!isfinite(e[0]) || !isfinite(e[1]) || !isfinite(e[2]) || !isfinite(e[3]) ||
         !isfinite(e[4]))
         return 0;
@@ -483,31 +485,12 @@ static int rp3p_quartic_roots(const double e[5], double roots[4])
             roots[n++] = y2 - 0.25 * b;
         } else if (0.5 * sd <= RP3P_NEAR_REAL * (1.0 + fabs(0.5 * bq))) {
             /* near-real pair a +- ib: two close real roots merged by rounding lie near a +- b */
-            pair[n] = pair[n + 1] = 1;
             roots[n++] = -0.5 * bq - 0.5 * sd - 0.25 * b;
             roots[n++] = -0.5 * bq + 0.5 * sd - 0.25 * b;
         }
     }
     if (flip)
         for (i = 0; i < n; ++i) roots[i] = 1.0 / roots[i];
-    for (i = 0; i < n; ++i) {
-        double u = roots[i];
-        if (!(u > 0) || !isfinite(u)) continue; /* only positive ratios are physical */
-        /* not for the starts of a near-real pair: |f| decreases towards their mean */
-        if (pair[i]) continue;
-        /* Newton polish; a step is kept only if it reduces |f| */
-        double f = (((e[0] * u + e[1]) * u + e[2]) * u + e[3]) * u + e[4];
-        for (it = 0; it < RP3P_POLISH_STEPS; ++it) {
-            const double df = ((4.0 * e[0] * u + 3.0 * e[1]) * u + 2.0 * e[2]) * u + e[3];
-            const double cand = u - (df != 0 ? f / df : 0.0);
-            const double fc = (((e[0] * cand + e[1]) * cand + e[2]) * cand + e[3]) * cand + e[4];
-            if (isfinite(cand) && fabs(fc) < fabs(f)) {
-                u = cand;
-                f = fc;
-            }
-        }
-        roots[i] = u;
-    }
     return n;
 }
 
@@ -668,7 +651,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
         if (!isfinite(image[i][0]) || !isfinite(image[i][1])) return 0;
         for (c = 0; c < 3; ++c) {
             if (!isfinite(object[i][c])) return 0;
-            centroid[c] += object[i][c] / 3.0;
+            centroid[c] += object[i][c] * (1.0 / 3.0);
         }
     }
     /* normalisation: image vectors (x/z, y/z, -1); objects centred, unit RMS radius */
@@ -683,7 +666,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             const double w = (object[i][c] - centroid[c]) * inv;
             spread += w * w;
         }
-    spread = sqrt(spread / 3.0);
+    spread = sqrt(spread * (1.0 / 3.0));
     scale = big * spread;
     inv = 1.0 / scale;
     inv_z = 1.0 / z;
