@@ -156,6 +156,20 @@ class Elimination:
     source: str
 
 
+def _elimination_names() -> dict[sp.Symbol, sp.Symbol]:
+    """derivations.elimination's Gram and distance symbols ↦ this module's, after checking
+    that its Gram system, renamed, is :func:`scale_system`'s rewrite of eq. 12."""
+    from derivations.elimination import systems as es
+
+    rename = {es.GRAM[k]: GRAM[f"{k[0]}{k[1]}"] for k in es.GRAM}
+    rename |= {es.D[p]: DIST[f"{p[0]}{p[1]}"] for p in es.D}
+    _, mine = scale_system()
+    theirs = [e.xreplace(rename) for e in es.gram_system()]
+    if any(sp.expand(a - b) != 0 for a, b in zip(mine, theirs, strict=True)):
+        raise RuntimeError("derivations.elimination's Gram system differs from eq. 12 here")
+    return rename
+
+
 #: Root variable of the canonical eliminant of derivations.elimination: t = λ1².
 T = sp.Symbol("t")
 
@@ -178,14 +192,8 @@ def _imported_elimination() -> Elimination:
     system is checked equal to :func:`scale_system`'s rewrite of eq. 12. λ1 = √t (λ1 > 0).
     """
     from derivations.elimination import eliminant as el
-    from derivations.elimination import systems as es
 
-    rename = {es.GRAM[k]: GRAM[f"{k[0]}{k[1]}"] for k in es.GRAM}
-    rename |= {es.D[p]: DIST[f"{p[0]}{p[1]}"] for p in es.D}
-    _, mine = scale_system()
-    theirs = [e.xreplace(rename) for e in es.gram_system()]
-    if any(sp.expand(a - b) != 0 for a, b in zip(mine, theirs, strict=True)):
-        raise RuntimeError("derivations.elimination's Gram system differs from eq. 12 here")
+    rename = _elimination_names()
     coeffs = tuple(c.xreplace(rename) for c in el.eliminant_coefficients("gram"))
     back = {k: v.xreplace(rename) for k, v in el.back_substitution("gram").items()}
     l1, l2, l3 = LAMBDAS
@@ -209,13 +217,7 @@ def _grunert_elimination() -> Elimination:
     from derivations.elimination import grunert as gr
     from derivations.elimination import systems as es
 
-    rename = {es.GRAM[k]: GRAM[f"{k[0]}{k[1]}"] for k in es.GRAM}
-    rename |= {es.D[p]: DIST[f"{p[0]}{p[1]}"] for p in es.D}
-    rename[gr.v] = V
-    _, mine = scale_system()
-    theirs = [e.xreplace(rename) for e in es.gram_system()]
-    if any(sp.expand(a - b) != 0 for a, b in zip(mine, theirs, strict=True)):
-        raise RuntimeError("derivations.elimination's Gram system differs from eq. 12 here")
+    rename = _elimination_names() | {gr.v: V}
     route = gr.grunert(es.gram_system(), es.LAMBDAS)
     coeffs = tuple(sp.expand(c.xreplace(rename)) for c in route.quartic.all_coeffs())
     l1 = LAMBDAS[0]

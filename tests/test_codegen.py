@@ -130,3 +130,24 @@ def test_newton_step_is_exact_for_a_linear_model() -> None:
     )
     fval = np.array(k.scale_residual(*gd, *lam))
     assert np.allclose(k.newton_step(*gd, *lam), np.linalg.solve(jac, fval), rtol=1e-9)
+
+
+@pytest.mark.parametrize("route", ["grunert", "canonical"])
+@pytest.mark.parametrize("seed", SEEDS[:3])
+def test_both_eliminants_hold_exactly_at_a_rational_configuration(route: str, seed: int) -> None:
+    """Each eliminant the generator can use (ELIMINANT, see its note) vanishes at the true root
+    of an exact rational configuration, and its back-substitution returns the true λ exactly
+    (exact arithmetic: sympy rationals, no tolerance)."""
+    cfg = rational_configuration(seed)
+    values, _ = codegen.scale_system()
+    gd = {sym: sp.nsimplify(expr.subs(cfg.substitution())) for sym, expr in values.items()}
+    lam = tuple(sp.Rational(v) for v in cfg.scales)
+    if route == "grunert":
+        elim, root, symbol = codegen._grunert_elimination(), lam[2] / lam[0], codegen.V
+    else:
+        elim, root, symbol = codegen._imported_elimination(), lam[0] ** 2, codegen.T
+    at = {**gd, symbol: root}
+    coefficients = [sp.nsimplify(c.subs(gd)) for c in elim.coefficients]
+    assert any(c != 0 for c in coefficients)  # a genuine quartic, not the zero polynomial
+    assert sum(c * root ** (4 - n) for n, c in enumerate(coefficients)) == 0
+    assert tuple(sp.simplify(b.subs(at)) for b in elim.back_substitution) == lam
