@@ -547,6 +547,20 @@ def _header_lines(comment: str) -> list[str]:
     ]
 
 
+def numpy_function(k: Kernel, printer: _NumpyPrinter) -> list[str]:
+    """The lines of one kernel as a numpy function (its CSE temporaries, then its outputs)."""
+    reps, reduced = k.cse()
+    names = ", ".join(n for n, _ in k.outputs)
+    out = [f"def {k.name}({', '.join(k.input_names)}):", f'    """{k.summary}.', ""]
+    out.append(f"    From {k.equations}.")
+    out.append(f"    Returns ({names}); {k.op_count} ops after CSE.")
+    out.append('    """')
+    out += [f"    {sym} = {printer.doprint(e)}" for sym, e in reps]
+    out += [f"    {n} = {printer.doprint(e)}" for (n, _), e in zip(k.outputs, reduced, strict=True)]
+    out.append(f"    return ({names},)")
+    return out
+
+
 def numpy_source() -> str:
     p = _NumpyPrinter()
     out = ['"""Solver stages generated from the derivation, vectorised over a leading batch axis.']
@@ -561,22 +575,9 @@ def numpy_source() -> str:
     out.append("")
     names = []
     for k in kernels():
-        reps, reduced = k.cse()
         names.append(k.name)
         out.append("")
-        out.append(f"def {k.name}({', '.join(k.input_names)}):")
-        out.append(f'    """{k.summary}.')
-        out.append("")
-        out.append(f"    From {k.equations}.")
-        out.append(
-            f"    Returns ({', '.join(n for n, _ in k.outputs)}); {k.op_count} ops after CSE."
-        )
-        out.append('    """')
-        for sym, e in reps:
-            out.append(f"    {sym} = {p.doprint(e)}")
-        for (name, _), e in zip(k.outputs, reduced, strict=True):
-            out.append(f"    {name} = {p.doprint(e)}")
-        out.append(f"    return ({', '.join(n for n, _ in k.outputs)},)")
+        out += numpy_function(k, p)
         out.append("")
     out.insert(out.index("import numpy as np") + 1, "")
     out.insert(out.index("import numpy as np") + 2, f"__all__ = {sorted(names)!r}")

@@ -61,9 +61,8 @@ def kernel() -> cg.Kernel:
 
 def numpy_source() -> str:
     """The generated module's text (ruff-formatted, byte-identical on every run)."""
-    p = cg._NumpyPrinter()
     k = kernel()
-    reps, reduced = k.cse()
+    function = cg.numpy_function(k, cg._NumpyPrinter())
     head = [line.replace("# ", "", 1) for line in cg._header_lines("#")[:2]]
     head[0] = head[0].replace(f"({cg.GENERATOR})", f"({GENERATOR})")
     out = ['"""Collinearity equations in omega-phi-kappa and their design matrix (issue 8).']
@@ -77,22 +76,12 @@ def numpy_source() -> str:
     out.append("after CSE.")
     out.append('"""')
     out.append("")
-    body = [f"    {sym} = {p.doprint(e)}" for sym, e in reps]
-    body += [f"    {n} = {p.doprint(e)}" for (n, _), e in zip(k.outputs, reduced, strict=True)]
-    if any("np." in line for line in body):  # the printer uses np.sqrt for half powers
+    if any("np." in line for line in function):  # the printer uses np.sqrt for half powers
         out += ["import numpy as np", ""]
     out.append(f"__all__ = {[k.name]!r}")
     out.append("")
     out.append("")
-    out.append(f"def {k.name}({', '.join(k.input_names)}):")
-    out.append(f'    """{k.summary}.')
-    out.append("")
-    out.append(f"    From {k.equations}.")
-    names = ", ".join(n for n, _ in k.outputs)
-    out.append(f"    Returns ({names}); {k.op_count} ops after CSE.")
-    out.append('    """')
-    out += body
-    out.append(f"    return ({names},)")
+    out += function
     return cg._ruff_format("\n".join(out).rstrip() + "\n", TARGET)
 
 
