@@ -20,6 +20,8 @@ from resection.bench import (
     Problems,
     aerial_protocol,
     centre_error,
+    half_turn_problem,
+    matches,
     poselib_protocol,
     rotation_error,
 )
@@ -30,9 +32,7 @@ pytestmark = pytest.mark.usefixtures("both_backends")
 
 
 def _found(prob: Problems, res) -> tuple[np.ndarray, np.ndarray]:
-    er = rotation_error(res.rotation, prob.rotation[:, None])
-    ec = centre_error(res.centre, prob.centre[:, None], prob.objects[:, None])
-    good = res.valid & (er < 1e-6) & (ec < 1e-6)
+    good, er = matches(res, prob)
     return good.any(axis=1), np.where(good, er, np.inf).min(axis=1)
 
 
@@ -126,22 +126,10 @@ def test_against_mpmath_50_digit_references() -> None:
     assert max(errors) < 1e-10
 
 
-def _half_turn_problem(delta: float, seed: int) -> Problems:
-    """A PoseLib-protocol problem whose ground-truth R has angle π − δ."""
-    rng = np.random.default_rng(seed)
-    base = poselib_protocol(1, rng)
-    axis = rng.normal(size=3)
-    r = rotations.axis_angle_to_matrix(axis, np.pi - delta)
-    # keep the camera-frame geometry, replace the rotation: X = X0 + R (R_oldᵀ (X_old − X0))
-    rel = (base.objects[0] - base.centre[0]) @ base.rotation[0]
-    objects = base.centre[0] + rel @ r.T
-    return Problems(base.image, objects[None], base.camera_constant, r[None], base.centre)
-
-
 @pytest.mark.parametrize("delta", [0.0, 1e-12, 1e-9, 1e-6, 1e-3, 0.1, 1.0])
 def test_rotation_accurate_near_half_turn(delta: float) -> None:
     for seed in range(5):
-        prob = _half_turn_problem(delta, seed)
+        prob = half_turn_problem(delta, seed)
         res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant)
         found, err = _found(prob, res)
         assert found[0]
@@ -149,7 +137,7 @@ def test_rotation_accurate_near_half_turn(delta: float) -> None:
 
 
 def test_remedy_matters_near_half_turn(monkeypatch: pytest.MonkeyPatch) -> None:
-    prob = _half_turn_problem(1e-6, 0)
+    prob = half_turn_problem(1e-6, 0)
     # the module's switches act on the numpy backend
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")
     with_remedy = _found(prob, res)[1][0]

@@ -111,6 +111,18 @@ def poselib_protocol(n: int, rng: np.random.Generator, fov_deg: float = 70.0) ->
     return Problems(image, objects, np.ones(n), rotation, centre)
 
 
+def half_turn_problem(delta: float, seed: int) -> Problems:
+    """One PoseLib-protocol problem (seeded) whose ground-truth rotation is turned to the angle
+    π − δ about a random axis, the camera-frame geometry kept: X = X0 + R (R_oldᵀ (X_old − X0)).
+    The test case of the 180° remedy (the Cayley vector tan(θ/2)·n is unbounded there)."""
+    rng = np.random.default_rng(seed)
+    base = poselib_protocol(1, rng)
+    r = rotations.axis_angle_to_matrix(rng.normal(size=3), np.pi - delta)
+    rel = (base.objects[0] - base.centre[0]) @ base.rotation[0]
+    objects = base.centre[0] + rel @ r.T
+    return Problems(base.image, objects[None], base.camera_constant, r[None], base.centre)
+
+
 def aerial_protocol(n: int, rng: np.random.Generator) -> Problems:
     """Near-nadir aerial frame camera over flat terrain (see the module docstring)."""
     z = 0.120
@@ -180,6 +192,23 @@ def ray_errors(sol: Solutions, prob: Problems) -> Array:
     return np.max(np.arccos(np.clip(cos, -1.0, 1.0)), axis=-1)
 
 
+def matches(sol: Solutions, prob: Problems) -> tuple[NDArray[np.bool_], Array]:
+    """(good, er), both (N, S): which solutions match the ground truth (rotation error
+    < ROTATION_TOLERANCE rad and centre error < CENTRE_TOLERANCE relative), and every
+    solution's rotation error."""
+    er = rotation_error(sol.rotation, prob.rotation[:, None])
+    ec = centre_error(sol.centre, prob.centre[:, None], prob.objects[:, None])
+    return sol.valid & (er < ROTATION_TOLERANCE) & (ec < CENTRE_TOLERANCE), er
+
+
+def matched_errors(sol: Solutions, prob: Problems) -> Array:
+    """(N,): rotation error of the solution that matches the ground truth (the smallest if
+    several do), NaN where none does."""
+    good, er = matches(sol, prob)
+    best = np.where(good, er, np.inf).min(axis=1)
+    return np.where(np.isfinite(best), best, np.nan)
+
+
 @dataclass
 class Accuracy:
     """Accumulated accuracy figures (see :func:`score`)."""
@@ -191,9 +220,7 @@ class Accuracy:
     errors: list = None  # rotation errors of the matching solutions, one per found problem
 
     def add(self, sol: Solutions, prob: Problems) -> None:
-        er = rotation_error(sol.rotation, prob.rotation[:, None])
-        ec = centre_error(sol.centre, prob.centre[:, None], prob.objects[:, None])
-        good = sol.valid & (er < ROTATION_TOLERANCE) & (ec < CENTRE_TOLERANCE)
+        good, er = matches(sol, prob)
         hit = good.any(axis=1)
         with np.errstate(invalid="ignore"):
             rays = ray_errors(sol, prob)
