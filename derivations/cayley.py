@@ -357,7 +357,8 @@ def _eq2_verdict() -> Verdict:
             "is a proper rotation (RᵀR = I, det R = 1) and satisfies (I−S)R = I+S, as eq. 4 uses"
         ),
         failure="failed: " + "; ".join(failed),
-        proof="sympy simplification to zero of: " + "; ".join(checks),
+        proof="exact zero test (derivations.exact.is_zero: expanded or cancelled to 0) of: "
+        + "; ".join(checks),
     )
 
 
