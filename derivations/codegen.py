@@ -33,11 +33,12 @@ Why the normal equations and not a better-conditioned solve: on exact data the n
 of eq. 13 are consistent, so the normal equations lose nothing to the residual; their condition
 number is κ(A)², and κ(A) is bounded once the 180° remedy (``resection.p3p``) keeps the rotation
 angle ≤ 120°, where the singular values of I + R stay within [1, 2] (geometry aside). Measured:
-median rotation error 8.9·10⁻¹⁶ on 10⁶ PoseLib-protocol problems, below PoseLib's.
+median rotation error 8.7·10⁻¹⁶ on 10⁶ PoseLib-protocol problems, below PoseLib's 1.08·10⁻¹⁵
+(README, benchmark).
 
-The generic numerics (quartic roots, the polishing loop, the 180° remedy, validity checks) are
-hand-written: in ``src/resection/p3p.py`` and ``quartic.py`` for numpy, and in the C template
-:data:`C_DRIVER` below for C (emitted verbatim into ``resection_p3p.c``).
+The generic numerics (quartic roots, the Newton loop on eq. 12, the 180° remedy, validity
+checks) are hand-written: in ``src/resection/p3p.py`` and ``quartic.py`` for numpy, and in the
+C template :data:`C_DRIVER` below for C (emitted verbatim into ``resection_p3p.c``).
 
 Output is byte-identical on every run: fixed kernel order, fixed input order, sympy's canonical
 CSE order, no timestamps. ``generate(update=False)`` only compares.
@@ -57,6 +58,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from derivations import symbols as s
 from derivations.cayley import rotation_matrix as cayley_rotation_matrix
+from derivations.exact import is_zero
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "src" / "resection" / "_generated"
@@ -119,7 +121,7 @@ def scale_system() -> tuple[dict[sp.Symbol, sp.Expr], tuple[sp.Expr, ...]]:
 
     def put(sym: sp.Symbol, expr: sp.Expr) -> None:
         expr = sp.expand(expr)
-        if sym in values and sp.expand(values[sym] - expr) != 0:
+        if sym in values and not is_zero(values[sym] - expr):
             raise RuntimeError(f"eq. 12: inconsistent coefficient for {sym}")
         values[sym] = expr
 
@@ -142,7 +144,7 @@ def scale_system() -> tuple[dict[sp.Symbol, sp.Expr], tuple[sp.Expr, ...]]:
         )
     # the rewritten system must reproduce derived eq. 12 exactly
     for new, old in zip(system, scale_factor_system(), strict=True):
-        if sp.expand(new.subs(values) - old) != 0:
+        if not is_zero(new.subs(values) - old):
             raise RuntimeError("eq. 12 rewrite does not reproduce the derived system")
     return values, tuple(system)
 
@@ -165,7 +167,7 @@ def _elimination_names() -> dict[sp.Symbol, sp.Symbol]:
     rename |= {es.D[p]: DIST[f"{p[0]}{p[1]}"] for p in es.D}
     _, mine = scale_system()
     theirs = [e.xreplace(rename) for e in es.gram_system()]
-    if any(sp.expand(a - b) != 0 for a, b in zip(mine, theirs, strict=True)):
+    if not all(is_zero(a - b) for a, b in zip(mine, theirs, strict=True)):
         raise RuntimeError("derivations.elimination's Gram system differs from eq. 12 here")
     return rename
 
@@ -317,9 +319,9 @@ def normal_equations() -> tuple[sp.Matrix, sp.Matrix]:
     lhs = lhs.applyfunc(sp.factor)
     n_mat = A.T * A
     n_vec = A.T * lhs
-    if (n_mat.applyfunc(sp.expand) - rp.normal_matrix()).applyfunc(sp.expand) != sp.zeros(3, 3):
+    if not is_zero(n_mat - rp.normal_matrix()):
         raise RuntimeError("normal matrix differs from derivations.rotation_parameters")
-    if (n_vec.applyfunc(sp.expand) - rp.normal_vector()).applyfunc(sp.expand) != sp.zeros(3, 1):
+    if not is_zero(n_vec - rp.normal_vector()):
         raise RuntimeError("normal vector differs from derivations.rotation_parameters")
     return n_mat, n_vec
 
@@ -356,7 +358,7 @@ def projection_centre(i: int) -> sp.Matrix:
     from derivations.projection_centre import centre_from_point
 
     form = s.object_point(i) - s.lam[i] * cayley_rotation_matrix() * s.image_vector(i)
-    if (form - centre_from_point(i)).applyfunc(sp.cancel) != sp.zeros(3, 1):
+    if not is_zero(form - centre_from_point(i)):
         raise RuntimeError(f"eq. 16 for point {i} differs from derivations.projection_centre")
     return form
 
@@ -1016,7 +1018,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             for (i = 0; i < 3; ++i) lam[i] = extra[j - nroots][i];
         } else {
             const int other = 3 - RP3P_FALLBACK_INDEX; /* the factor given by the root */
-            if (!(roots[j] > 0)) continue;
+            if (!(roots[j] > 0) || !isfinite(roots[j])) continue; /* (1/0 of the flip: inf) */
             in[9] = roots[j];
             back_substitution(in, lam);
             if (!isfinite(lam[0]) || !(lam[0] > 0) || !isfinite(lam[other]) || !(lam[other] > 0))

@@ -64,14 +64,16 @@ def quartic_roots(e4: Array, e3: Array, e2: Array, e1: Array, e0: Array) -> tupl
         # reversed polynomial, whose roots are 1/u, and invert
         flip = np.abs(e0) > np.abs(e4)
         c4, c3, c1, c0 = (np.where(flip, s, t) for s, t in ((e0, e4), (e1, e3), (e3, e1), (e4, e0)))
-        b, c, d, e = c3 / c4, e2 / c4, c1 / c4, c0 / c4
+        inv = 1.0 / c4  # (one division and four products, as in the generated C)
+        b, c, d, e = c3 * inv, e2 * inv, c1 * inv, c0 * inv
         # depressed quartic y⁴ + p y² + q y + r, u = y − b/4
         bb = b * b
         p = c - 0.375 * bb
         q = (0.125 * bb - 0.5 * c) * b + d
         r = ((-0.01171875 * bb + 0.0625 * c) * b - 0.25 * d) * b + e
         # resolvent: 8m³ + 8p m² + (2p² − 8r) m − q² = 0 has a root m ≥ 0
-        m = np.maximum(cubic_largest_root(p, 0.25 * p * p - r, -0.125 * q * q), 0.0)
+        m = cubic_largest_root(p, 0.25 * p * p - r, -0.125 * q * q)
+        m = np.where(m > 0, m, 0.0)  # (NaN too, as in C)
         s2 = np.sqrt(2.0 * m)
         # q/(2√(2m)) written without the division: (q/(2√(2m)))² = (m + p/2)² − r
         t = np.copysign(np.sqrt(np.maximum((m + 0.5 * p) ** 2 - r, 0.0)), q)
@@ -95,6 +97,8 @@ def quartic_roots(e4: Array, e3: Array, e2: Array, e1: Array, e0: Array) -> tupl
             ok += [real | near] * 2
         w = np.stack(roots, axis=-1) - 0.25 * b[..., None]
         u = np.where(flip[..., None], 1.0 / w, w)
-        good = np.stack(ok, axis=-1) & np.isfinite(u) & (c4 != 0)[..., None]
+        finite = np.isfinite(e4) & np.isfinite(e3) & np.isfinite(e2) & np.isfinite(e1)
+        finite &= np.isfinite(e0)  # (as in C: an infinite coefficient can leave finite junk)
+        good = np.stack(ok, axis=-1) & np.isfinite(u) & ((c4 != 0) & finite)[..., None]
         u = np.where(good, u, 0.0)
     return u, good

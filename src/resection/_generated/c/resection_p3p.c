@@ -708,7 +708,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             for (i = 0; i < 3; ++i) lam[i] = extra[j - nroots][i];
         } else {
             const int other = 3 - RP3P_FALLBACK_INDEX; /* the factor given by the root */
-            if (!(roots[j] > 0)) continue;
+            if (!(roots[j] > 0) || !isfinite(roots[j])) continue; /* (1/0 of the flip: inf) */
             in[9] = roots[j];
             back_substitution(in, lam);
             if (!isfinite(lam[0]) || !(lam[0] > 0) || !isfinite(lam[other]) || !(lam[other] > 0))
