@@ -1,7 +1,8 @@
 """The exact zero test behind every "holds" of the derivations (one definition, used everywhere).
 
-The identities proved here are between rational functions of the paper's symbols (eqs. 1–16:
-polynomials, and the Cayley rotation with its denominator 1 + a² + b² + c²). For those,
+The identities proved here are between rational functions, with rational coefficients, of the
+paper's symbols (eqs. 1–16: polynomials, and the Cayley rotation with its denominator
+1 + a² + b² + c²). For those,
 ``sympy.cancel`` is a decision procedure: it returns the normal form p/q with p, q coprime and
 expanded, which is 0 exactly when the rational function is. So :func:`is_zero` decides both
 ways — ``False`` proves the identity does *not* hold, which the erratum verdicts rely on.

@@ -21,7 +21,7 @@ from resection.bench import (
     aerial_protocol,
     centre_error,
     half_turn_problem,
-    matches,
+    matched_errors,
     poselib_protocol,
     rotation_error,
 )
@@ -32,8 +32,8 @@ pytestmark = pytest.mark.usefixtures("both_backends")
 
 
 def _found(prob: Problems, res) -> tuple[np.ndarray, np.ndarray]:
-    good, er = matches(res, prob)
-    return good.any(axis=1), np.where(good, er, np.inf).min(axis=1)
+    err = matched_errors(res, prob)  # NaN where the ground truth is not among the solutions
+    return np.isfinite(err), err
 
 
 def test_ground_truth_found_poselib_protocol() -> None:
@@ -147,7 +147,8 @@ def test_remedy_matters_near_half_turn(monkeypatch: pytest.MonkeyPatch) -> None:
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")
     without = _found(prob, res)[1][0]
     assert with_remedy < 1e-13
-    assert without > 1e3 * with_remedy  # the plain Cayley route loses digits near 180°
+    # the plain Cayley route loses digits near 180° (or the solution: NaN, also not <=)
+    assert not without <= 1e3 * with_remedy
 
 
 def test_single_equals_batch_and_principal_point() -> None:

@@ -204,7 +204,10 @@ def matches(sol: Solutions, prob: Problems) -> tuple[NDArray[np.bool_], Array]:
 def matched_errors(sol: Solutions, prob: Problems) -> Array:
     """(N,): rotation error of the solution that matches the ground truth (the smallest if
     several do), NaN where none does."""
-    good, er = matches(sol, prob)
+    return _best_match(*matches(sol, prob))
+
+
+def _best_match(good: NDArray[np.bool_], er: Array) -> Array:
     best = np.where(good, er, np.inf).min(axis=1)
     return np.where(np.isfinite(best), best, np.nan)
 
@@ -221,7 +224,8 @@ class Accuracy:
 
     def add(self, sol: Solutions, prob: Problems) -> None:
         good, er = matches(sol, prob)
-        hit = good.any(axis=1)
+        best = _best_match(good, er)
+        hit = np.isfinite(best)
         with np.errstate(invalid="ignore"):
             rays = ray_errors(sol, prob)
         bad = sol.valid & ~good & ~(rays <= RAY_TOLERANCE)
@@ -229,7 +233,7 @@ class Accuracy:
         self.found += int(hit.sum())
         self.solutions += int(sol.valid.sum())
         self.spurious += int(bad.sum())
-        self.errors = (self.errors or []) + [np.where(good, er, np.inf).min(axis=1)[hit]]
+        self.errors = (self.errors or []) + [best[hit]]
 
     def summary(self) -> dict:
         e = np.concatenate(self.errors) if self.errors else np.array([])

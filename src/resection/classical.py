@@ -23,9 +23,10 @@ Statistics of every result: residuals v = observed − computed (n, 2), σ0 = �
 and the covariance σ0² (AᵀA)⁻¹ of (X0, Y0, Z0, ω, φ, κ) (angles in radians), A at the
 solution (``None`` when 2n − 6 = 0).
 
-Every residual of the runtime (here, in :mod:`resection.resect` and its refinement) is
-:func:`image_residuals`, i.e. the projection :func:`reproject` of eq. 1; the generated kernel
-supplies the design matrices (and the classical iteration's own linearisation).
+Every residual of :mod:`resection.resect` (its refinement and the reported statistics) and the
+statistics of every result are :func:`image_residuals`, i.e. the projection :func:`reproject`
+of eq. 1; the generated kernel supplies the design matrices, and :func:`resect_classical`
+iterates on the kernel's own computed coordinates (the textbook linearisation).
 """
 
 from __future__ import annotations
