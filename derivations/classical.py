@@ -16,10 +16,15 @@ from eq. 1 (:func:`derivations.collinearity.collinearity`'s model, ``symbols.ima
   x = −z u₁/u₃, y = −z u₂/u₃ (:func:`derivations.collinearity.luhmann_form` with this R).
   :func:`collinearity_check` proves that these satisfy eq. 1;
 * :func:`design_matrix` — the 2×6 Jacobian ∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) of one point
-  (``sympy.Matrix.jacobian``): the coefficients of the Taylor-linearised observation equations.
+  (``sympy.Matrix.jacobian``): the coefficients of the Taylor-linearised observation equations;
+* :func:`reduced` — any of these in the reduced coordinates ΔX = X − X0 (substitution
+  X = X0 + ΔX); :func:`reduction_check` proves that X0 then drops out and that the centre
+  columns of the design matrix are −∂(x, y)/∂ΔX.
 
-The generator (:mod:`derivations.codegen_classical`) prints these with the sines and cosines of
-the three angles as inputs (one evaluation per iteration, not per point).
+The generator (:mod:`derivations.codegen_classical`) prints them in the reduced coordinates,
+with the sines and cosines of the three angles as inputs (one evaluation per iteration, not
+per point). Reduced, because the derived expressions are partly expanded (X sin φ − X0 sin φ,
+from ``sympy.solve``), which cancels at UTM-sized coordinates (X ≈ 5e5 m).
 """
 
 from __future__ import annotations
@@ -38,6 +43,10 @@ ANGLES = (omega, phi, kappa)
 #: One generic point: reduced image coordinates and object coordinates (no index).
 xp, yp = sp.symbols("x y", real=True)
 Xp, Yp, Zp = sp.symbols("X Y Z", real=True)
+
+#: Reduced object coordinates ΔX = X − X0, ΔY = Y − Y0, ΔZ = Z − Z0 (the kernel's inputs).
+dXp, dYp, dZp = sp.symbols("dX dY dZ", real=True)
+REDUCED = (dXp, dYp, dZp)
 
 #: The six unknowns in the classical order: projection centre, then ω, φ, κ.
 PARAMETERS = (*s.CENTRE, *ANGLES)
@@ -118,6 +127,43 @@ def collinearity_check() -> sp.Matrix:
 def design_matrix() -> sp.Matrix:
     """2×6 Jacobian ∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) of :func:`collinearity_equations`."""
     return sp.Matrix(collinearity_equations()).jacobian(PARAMETERS)
+
+
+def _translated(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with the object point X = X0 + ΔX (X0 still in it)."""
+    shifted = (c + d for c, d in zip(s.CENTRE, REDUCED, strict=True))
+    return sp.sympify(expr).xreplace(dict(zip((Xp, Yp, Zp), shifted, strict=True)))
+
+
+def reduced(expr: sp.Expr) -> sp.Expr:
+    """``expr`` (a function of X − X0 only) in the reduced coordinates ΔX = X − X0.
+
+    Substitutes X = X0 + ΔX, then X0 = 0 — legitimate because the substituted expression does
+    not depend on X0 (proved by :func:`reduction_check`); unlike expanding until X0 cancels,
+    this keeps the derived expression's form.
+    """
+    return _translated(expr).xreplace(dict.fromkeys(s.CENTRE, sp.Integer(0)))
+
+
+@cache
+def reduction_check() -> tuple[sp.Matrix, sp.Matrix]:
+    """(∂/∂(X0, Y0, Z0) of x, y, λ and the design matrix after X = X0 + ΔX; the reduced
+    design matrix's centre columns + ∂(x, y)/∂ΔX of the reduced collinearity equations), in
+    the sine/cosine symbols.
+
+    Both zero (``derivations.exact.is_zero``) prove the reduction: the first that every
+    kernel output depends on X and X0 only through X − X0 (so :func:`reduced` may set
+    X0 = 0), the second that the kernel's ∂/∂(X0, Y0, Z0) columns, derived with respect to
+    the centre, are minus the Jacobian with respect to the reduced coordinates.
+    """
+    xe, ye = collinearity_equations()
+    lam = -camera_vector()[2] / s.z
+    outputs = sp.Matrix([xe, ye, lam, *design_matrix()])
+    invariance = _translated(outputs).jacobian(s.CENTRE).applyfunc(to_trig_symbols)
+    xy = sp.Matrix([reduced(xe), reduced(ye)])
+    centre_columns = design_matrix()[:, :3].applyfunc(reduced)
+    chain = (centre_columns + xy.jacobian(REDUCED)).applyfunc(to_trig_symbols)
+    return invariance, chain
 
 
 def to_trig_symbols(expr: sp.Expr) -> sp.Expr:
@@ -424,14 +470,14 @@ def classical_batch(image, objects, z: float, centre, opk, max_iterations: int =
     spread = np.sqrt(np.mean(np.sum((objects - objects.mean(axis=1, keepdims=True)) ** 2, -1), 1))
     active = np.ones(n_prob, dtype=bool)
     iterations = np.zeros(n_prob, dtype=int)
-    x, y, zz = objects[..., 0], objects[..., 1], objects[..., 2]
     for _ in range(max_iterations):
         c, s = np.cos(opk), np.sin(opk)
+        d = objects - centre[:, None, :]  # the kernel's reduced coordinates X − X0
         out = collinearity(
-            x, y, zz, *(centre[:, k, None] for k in range(3)), z,
+            d[..., 0], d[..., 1], d[..., 2], z,
             *(c[:, k, None] for k in range(3)), *(s[:, k, None] for k in range(3)),
         )  # fmt: skip
-        jac = np.stack([np.broadcast_to(v, x.shape) for v in out[3:]], axis=-1)
+        jac = np.stack([np.broadcast_to(v, d.shape[:2]) for v in out[3:]], axis=-1)
         a = np.concatenate([jac[:, :, :6], jac[:, :, 6:]], axis=1)  # rows x1..xn, y1..yn
         rhs = np.concatenate([image[..., 0] - out[0], image[..., 1] - out[1]], axis=1)
         norm = np.einsum("pri,prj->pij", a, a)

@@ -1,11 +1,15 @@
 """Generator of ``src/resection/_generated/classical.py``: the collinearity kernel (issue 8).
 
-One numpy kernel, ``collinearity``, vectorised over points: for object points (X, Y, Z) and
-one set of exterior orientation parameters it returns the computed image coordinates (x, y)
-of the collinearity equations, the scale factor λ = −u₃/z of eq. 1 (positive in front of the
-camera) and the 2×6 design matrix ∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) — all from
-:mod:`derivations.classical` (derived from eq. 1 with R = R_X(ω) R_Y(φ) R_Z(κ)). The angles
-enter through their sines and cosines.
+One numpy kernel, ``collinearity``, vectorised over points: for object points given in the
+reduced coordinates (ΔX, ΔY, ΔZ) = (X − X0, Y − Y0, Z − Z0) and one rotation it returns the
+computed image coordinates (x, y) of the collinearity equations, the scale factor λ = −u₃/z
+of eq. 1 (positive in front of the camera) and the 2×6 design matrix
+∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) — all from :mod:`derivations.classical` (derived from eq. 1
+with R = R_X(ω) R_Y(φ) R_Z(κ)), put in the reduced coordinates by
+:func:`derivations.classical.reduced` after :func:`derivations.classical.reduction_check`
+has proved that allowed. Reduced inputs keep the kernel accurate at UTM-sized coordinates (the
+derived expressions contain expanded terms like X sin φ − X0 sin φ). The angles enter through
+their sines and cosines.
 
 The printer, CSE, header and formatting are those of :mod:`derivations.codegen` (imported,
 not copied). :func:`outputs` maps the target path to its full text.
@@ -19,16 +23,14 @@ from pathlib import Path
 from derivations import classical as cl
 from derivations import codegen as cg
 from derivations import symbols as s
+from derivations.exact import is_zero
 
 TARGET = cg.GENERATED / "classical.py"
 GENERATOR = "derivations.codegen_classical"
 
-#: Kernel input order: object point, centre, camera constant, cosines, sines.
+#: Kernel input order: reduced object point X − X0, camera constant, cosines, sines.
 INPUTS = (
-    cl.Xp,
-    cl.Yp,
-    cl.Zp,
-    *s.CENTRE,
+    *cl.REDUCED,
     s.z,
     *(cl.COS[a] for a in cl.ANGLES),
     *(cl.SIN[a] for a in cl.ANGLES),
@@ -39,7 +41,10 @@ _PARAMETER_NAMES = ("X0", "Y0", "Z0", "omega", "phi", "kappa")
 
 @cache
 def kernel() -> cg.Kernel:
-    """The ``collinearity`` kernel (projection, scale factor, design matrix)."""
+    """The ``collinearity`` kernel (projection, scale factor, design matrix), reduced."""
+    invariance, chain = cl.reduction_check()
+    if not (is_zero(invariance) and is_zero(chain)):
+        raise RuntimeError("the collinearity equations do not reduce to X - X0")
     xe, ye = cl.collinearity_equations()
     lam = -cl.camera_vector()[2] / s.z
     jac = cl.design_matrix()
@@ -47,13 +52,14 @@ def kernel() -> cg.Kernel:
     for row, coord in enumerate(("x", "y")):
         for col, name in enumerate(_PARAMETER_NAMES):
             outputs.append((f"d{coord}_d{name}", jac[row, col]))
-    outputs = [(n, cl.to_trig_symbols(e)) for n, e in outputs]
+    outputs = [(n, cl.to_trig_symbols(cl.reduced(e))) for n, e in outputs]
     return cg.Kernel(
         "collinearity",
         "Computed image coordinates, scale factor and design matrix of the collinearity equations",
         "eq. 1 with R = R_X(omega) R_Y(phi) R_Z(kappa) solved for x, y "
         "(derivations.classical.collinearity_equations) and its Jacobian "
-        "(derivations.classical.design_matrix)",
+        "(derivations.classical.design_matrix), in the reduced coordinates dX = X - X0, "
+        "dY = Y - Y0, dZ = Z - Z0 (derivations.classical.reduced)",
         INPUTS,
         tuple(outputs),
     )
@@ -71,9 +77,9 @@ def numpy_source() -> str:
     out.append("Source: eq. 1 of Zavoti's paper with R = R_X(omega) R_Y(phi) R_Z(kappa)")
     out.append("(image -> object); derivations.classical.")
     out.append("")
-    out.append("Inputs broadcast together (object points as arrays over points, the pose as")
-    out.append("scalars); every output has the broadcast shape. Op counts are sympy.count_ops")
-    out.append("after CSE.")
+    out.append("Inputs broadcast together (reduced object points X - X0 as arrays over points,")
+    out.append("the rotation as scalars); every output has the broadcast shape. Op counts are")
+    out.append("sympy.count_ops after CSE.")
     out.append('"""')
     out.append("")
     if any("np." in line for line in function):  # the printer uses np.sqrt for half powers

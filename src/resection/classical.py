@@ -10,7 +10,8 @@ p = (X0, Y0, Z0, ω, φ, κ); the linear least-squares problem A Δp ≈ l (A th
 matrix, l = observed − computed image coordinates) is solved and the approximations improved,
 p ← p + Δp, until the corrections vanish. A and the computed coordinates come from the
 generated kernel :func:`resection._generated.classical.collinearity` (derived in
-``derivations.classical``).
+``derivations.classical``), evaluated in the reduced coordinates X − X0 so that UTM-sized
+coordinates do not cancel.
 
 Stopping rule (:func:`resect_classical`): converged when, after a step,
 max(|Δω|, |Δφ|, |Δκ|) ≤ ``angle_tolerance`` (rad) and |ΔX0| ≤ ``centre_tolerance`` × d, d the
@@ -155,12 +156,12 @@ def image_residuals(
 def collinearity(objects: Array, centre: Array, opk: Array, z: float) -> tuple[Array, Array, Array]:
     """Computed image coordinates (n, 2), scale factors λ (n,), design matrix (n, 2, 6).
 
-    Columns of the design matrix: ∂/∂(X0, Y0, Z0, ω, φ, κ). Generated kernel.
+    Columns of the design matrix: ∂/∂(X0, Y0, Z0, ω, φ, κ). Generated kernel, which takes the
+    reduced coordinates X − X0 (formed here, once per point, as in :func:`reproject`).
     """
     c, s = np.cos(opk), np.sin(opk)
-    out = _collinearity(
-        objects[:, 0], objects[:, 1], objects[:, 2], *centre, z, c[0], c[1], c[2], s[0], s[1], s[2]
-    )
+    d = objects - centre
+    out = _collinearity(d[:, 0], d[:, 1], d[:, 2], z, c[0], c[1], c[2], s[0], s[1], s[2])
     n = objects.shape[0]
     xy = np.stack([np.broadcast_to(out[0], n), np.broadcast_to(out[1], n)], axis=-1)
     jac = np.stack([np.broadcast_to(v, n) for v in out[3:]], axis=-1).reshape(n, 2, 6)

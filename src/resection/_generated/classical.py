@@ -5,63 +5,61 @@ DO NOT EDIT: change the derivation or the generator and regenerate.
 Source: eq. 1 of Zavoti's paper with R = R_X(omega) R_Y(phi) R_Z(kappa)
 (image -> object); derivations.classical.
 
-Inputs broadcast together (object points as arrays over points, the pose as
-scalars); every output has the broadcast shape. Op counts are sympy.count_ops
-after CSE.
+Inputs broadcast together (reduced object points X - X0 as arrays over points,
+the rotation as scalars); every output has the broadcast shape. Op counts are
+sympy.count_ops after CSE.
 """
 
 __all__ = ["collinearity"]
 
 
-def collinearity(X, Y, Z, X0, Y0, Z0, z, co, cp, ck, so, sp, sk):
+def collinearity(dX, dY, dZ, z, co, cp, ck, so, sp, sk):
     """Computed image coordinates, scale factor and design matrix of the collinearity equations.
 
-    From eq. 1 with R = R_X(omega) R_Y(phi) R_Z(kappa) solved for x, y (derivations.classical.collinearity_equations) and its Jacobian (derivations.classical.design_matrix).
-    Returns (x, y, lam, dx_dX0, dx_dY0, dx_dZ0, dx_domega, dx_dphi, dx_dkappa, dy_dX0, dy_dY0, dy_dZ0, dy_domega, dy_dphi, dy_dkappa); 119 ops after CSE.
+    From eq. 1 with R = R_X(omega) R_Y(phi) R_Z(kappa) solved for x, y (derivations.classical.collinearity_equations) and its Jacobian (derivations.classical.design_matrix), in the reduced coordinates dX = X - X0, dY = Y - Y0, dZ = Z - Z0 (derivations.classical.reduced).
+    Returns (x, y, lam, dx_dX0, dx_dY0, dx_dZ0, dx_domega, dx_dphi, dx_dkappa, dy_dX0, dy_dY0, dy_dZ0, dy_domega, dy_dphi, dy_dkappa); 95 ops after CSE.
     """
-    _tmp0 = X - X0
-    _tmp1 = ck * cp
-    _tmp2 = Y - Y0
-    _tmp3 = co * sk
-    _tmp4 = ck * so
-    _tmp5 = _tmp3 + _tmp4 * sp
-    _tmp6 = Z - Z0
-    _tmp7 = sk * so
-    _tmp8 = ck * co
-    _tmp9 = -_tmp7 + _tmp8 * sp
-    _tmp10 = _tmp0 * _tmp1 + _tmp2 * _tmp5 - _tmp6 * _tmp9
-    _tmp11 = cp * so
-    _tmp12 = co * cp
-    _tmp13 = 1.0 / (X * sp - X0 * sp - Y * _tmp11 + Y0 * _tmp11 + Z * _tmp12 - Z0 * _tmp12)
-    _tmp14 = _tmp13 * z
-    _tmp15 = _tmp10 * _tmp14
-    _tmp16 = cp * sk
-    _tmp17 = _tmp3 * sp + _tmp4
-    _tmp18 = -_tmp7 * sp + _tmp8
-    _tmp19 = -_tmp0 * _tmp16 + _tmp17 * _tmp6 + _tmp18 * _tmp2
-    _tmp20 = -_tmp14 * _tmp19
-    _tmp21 = _tmp0 * sp - _tmp11 * _tmp2 + _tmp12 * _tmp6
-    _tmp22 = _tmp10 * _tmp13
-    _tmp23 = cp * (Y * co - Y0 * co + Z * so - Z0 * so)
-    _tmp24 = so * sp
-    _tmp25 = co * sp
-    _tmp26 = X * cp - X0 * cp + Y * _tmp24 - Y0 * _tmp24 - Z * _tmp25 + Z0 * _tmp25
-    _tmp27 = _tmp13 * _tmp19
-    x = -_tmp15
-    y = _tmp20
-    lam = -_tmp21 / z
-    dx_dX0 = _tmp14 * (_tmp1 - _tmp22 * sp)
-    dx_dY0 = _tmp14 * (_tmp11 * _tmp22 + _tmp5)
-    dx_dZ0 = -_tmp14 * (_tmp12 * _tmp22 + _tmp9)
-    dx_domega = -_tmp14 * (_tmp2 * _tmp9 + _tmp22 * _tmp23 + _tmp5 * _tmp6)
-    dx_dphi = _tmp14 * (_tmp21 * ck + _tmp22 * _tmp26)
-    dx_dkappa = _tmp20
-    dy_dX0 = -_tmp14 * (_tmp16 + _tmp27 * sp)
-    dy_dY0 = _tmp14 * (_tmp11 * _tmp27 + _tmp18)
-    dy_dZ0 = _tmp14 * (-_tmp12 * _tmp27 + _tmp17)
-    dy_domega = -_tmp14 * (-_tmp17 * _tmp2 + _tmp18 * _tmp6 + _tmp23 * _tmp27)
-    dy_dphi = _tmp14 * (_tmp13 * _tmp19 * _tmp26 - _tmp21 * sk)
-    dy_dkappa = _tmp15
+    _tmp0 = ck * cp
+    _tmp1 = co * sk
+    _tmp2 = ck * so
+    _tmp3 = _tmp1 + _tmp2 * sp
+    _tmp4 = sk * so
+    _tmp5 = ck * co
+    _tmp6 = -_tmp4 + _tmp5 * sp
+    _tmp7 = _tmp0 * dX + _tmp3 * dY - _tmp6 * dZ
+    _tmp8 = co * dZ
+    _tmp9 = dY * so
+    _tmp10 = _tmp8 * cp - _tmp9 * cp + dX * sp
+    _tmp11 = 1.0 / _tmp10
+    _tmp12 = _tmp11 * z
+    _tmp13 = _tmp12 * _tmp7
+    _tmp14 = cp * dX
+    _tmp15 = _tmp1 * sp + _tmp2
+    _tmp16 = -_tmp4 * sp + _tmp5
+    _tmp17 = -_tmp14 * sk + _tmp15 * dZ + _tmp16 * dY
+    _tmp18 = -_tmp12 * _tmp17
+    _tmp19 = _tmp11 * sp
+    _tmp20 = _tmp11 * cp
+    _tmp21 = _tmp20 * _tmp7
+    _tmp22 = co * dY + dZ * so
+    _tmp23 = 1.0 / (_tmp10 * _tmp10)
+    _tmp24 = _tmp14 - _tmp8 * sp + _tmp9 * sp
+    _tmp25 = _tmp17 * _tmp20
+    x = -_tmp13
+    y = _tmp18
+    lam = -_tmp10 / z
+    dx_dX0 = _tmp12 * (_tmp0 - _tmp19 * _tmp7)
+    dx_dY0 = _tmp12 * (_tmp21 * so + _tmp3)
+    dx_dZ0 = -_tmp12 * (_tmp21 * co + _tmp6)
+    dx_domega = -_tmp12 * (_tmp21 * _tmp22 + _tmp3 * dZ + _tmp6 * dY)
+    dx_dphi = z * (_tmp23 * _tmp24 * _tmp7 + ck)
+    dx_dkappa = _tmp18
+    dy_dX0 = -_tmp12 * (_tmp17 * _tmp19 + cp * sk)
+    dy_dY0 = _tmp12 * (_tmp16 + _tmp25 * so)
+    dy_dZ0 = _tmp12 * (_tmp15 - _tmp25 * co)
+    dy_domega = -_tmp12 * (-_tmp15 * dY + _tmp16 * dZ + _tmp22 * _tmp25)
+    dy_dphi = z * (_tmp17 * _tmp23 * _tmp24 - sk)
+    dy_dkappa = _tmp13
     return (
         x,
         y,
