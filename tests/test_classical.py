@@ -2,12 +2,17 @@
 
 Independent references: sympy's own ``rot_axis1..3`` (passive rotations, so transposed), the
 numpy ω-φ-κ of :mod:`resection.rotations`, a hand-written numpy projection (eq. 1 multiplied
-by Rᵀ, no sympy), central finite differences for the design matrix, and a Monte Carlo run for
+by Rᵀ, no sympy), central finite differences for the design matrix, mpmath at 50 digits (the
+projection and its derivatives at the UTM-sized eight-point example) and a Monte Carlo run for
 the covariance.
 """
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -17,10 +22,11 @@ from derivations import codegen_classical
 from derivations import symbols as sym
 from derivations.collinearity import luhmann_form
 from derivations.exact import is_zero
-from resection import resect_classical, rotations
+from resection import cli, resect_classical, rotations
 from resection.classical import collinearity, statistics
 
 Z = 150.0
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _projection(objects: np.ndarray, centre: np.ndarray, opk: np.ndarray, z: float):
@@ -80,6 +86,21 @@ def test_design_matrix_is_the_jacobian_of_the_collinearity_equations() -> None:
     assert sp.simplify(j[0, 5] - sp.diff(xe, cl.kappa)) == 0
 
 
+def test_reduction_to_x_minus_x0_is_proved_not_typed() -> None:
+    invariance, chain = cl.reduction_check()
+    assert invariance.shape == (15, 3) and chain.shape == (2, 3)
+    assert is_zero(invariance) and is_zero(chain)
+    # not 0 = 0: the centre columns and the Jacobian in ΔX are non-zero and cancel
+    xy = sp.Matrix([cl.reduced(e) for e in cl.collinearity_equations()])
+    assert not is_zero(cl.to_trig_symbols(xy.jacobian(cl.REDUCED)))
+    # X0 is gone from every kernel output, and nothing but ΔX, z and the angles remains
+    allowed = {*cl.REDUCED, sym.z, *cl.ANGLES}
+    for e in (*xy, *cl.design_matrix().applyfunc(cl.reduced)):
+        assert e.free_symbols <= allowed
+    # the kernel's inputs are the reduced coordinates, not the point and the centre
+    assert codegen_classical.kernel().input_names[:4] == ["dX", "dY", "dZ", "z"]
+
+
 def test_generated_kernel_is_up_to_date() -> None:
     for path, text in codegen_classical.outputs().items():
         assert path.read_text(encoding="utf-8") == text, f"{path} is stale: regenerate"
@@ -111,6 +132,85 @@ def test_kernel_design_matrix_matches_finite_differences(seed: int) -> None:
         lo, _ = _projection(objects, (p0 - dp)[:3], (p0 - dp)[3:], Z)
         fd = (hi - lo) / (2 * h)
         assert np.abs(jac[:, :, k] - fd).max() <= 1e-6 * np.abs(fd).max() + 1e-12
+
+
+def _eight_point_example():
+    """(objects (8, 3) m, centre, ω-φ-κ rad, z mm) of examples/eight_points.txt at its true pose
+    (UTM-sized: X ≈ 5e5 m, Y ≈ 5.4e6 m), as examples/make_examples.py states it."""
+    spec = importlib.util.spec_from_file_location("make_examples", EXAMPLES / "make_examples.py")
+    truth = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(truth)
+    points = cli.parse((EXAMPLES / "eight_points.txt").read_text(encoding="utf-8"), "eight")
+    opk = np.radians(truth.OPK_DEGREES)
+    return points.objects, truth.CENTRE, opk, points.camera_constant
+
+
+def _mpmath_projection(objects, centre, cos, sin, z):
+    """Eq. 1 solved for (x, y) and λ at 50 digits: u = Rᵀ (X − X0) = λ (x, y, −z), with
+    R = R_X(ω) R_Y(φ) R_Z(κ) built from the given sines and cosines (floats or mpf, taken
+    exactly: the test passes the very float64 values the kernel gets)."""
+    with mpmath.workdps(50):
+        c, s = [mpmath.mpf(v) for v in cos], [mpmath.mpf(v) for v in sin]
+        rx = mpmath.matrix([[1, 0, 0], [0, c[0], -s[0]], [0, s[0], c[0]]])
+        ry = mpmath.matrix([[c[1], 0, s[1]], [0, 1, 0], [-s[1], 0, c[1]]])
+        rz = mpmath.matrix([[c[2], -s[2], 0], [s[2], c[2], 0], [0, 0, 1]])
+        rt = (rx * ry * rz).T
+        xy, lam = [], []
+        for point in objects:
+            d = mpmath.matrix(
+                [mpmath.mpf(p) - mpmath.mpf(q) for p, q in zip(point, centre, strict=True)]
+            )
+            u = rt * d
+            lam.append(-u[2] / z)
+            xy.append([u[0] / lam[-1], u[1] / lam[-1]])
+        return xy, lam
+
+
+def test_kernel_projection_at_utm_coordinates_matches_mpmath() -> None:
+    # The kernel takes the reduced coordinates X − X0: an expanded X·s − X0·s would cancel at
+    # UTM-sized coordinates (measured 1.3e-12 mm = 8e-15 z here before the kernel was reduced).
+    objects, centre, opk, z = _eight_point_example()
+    xy, lam, _ = collinearity(objects, centre, opk, z)
+    ref_xy, ref_lam = _mpmath_projection(objects, centre, np.cos(opk), np.sin(opk), z)
+    err_xy = max(abs(mpmath.mpf(float(xy[i, k])) - ref_xy[i][k]) for i in range(8) for k in (0, 1))
+    err_lam = max(abs(mpmath.mpf(float(lam[i])) / ref_lam[i] - 1) for i in range(8))
+    assert err_xy < 1e-15 * z, float(err_xy)
+    assert err_lam < 1e-15, float(err_lam)
+
+
+def _design_matrix_error(jac, objects, centre, opk, z) -> float:
+    """Largest |J − J_ref| / max |J_ref| over each column, J_ref the 50-digit numerical
+    derivative (``mpmath.diff``) of eq. 1's projection in (X0, Y0, Z0, ω, φ, κ)."""
+
+    def coordinate(p, point, k):
+        cos, sin = [mpmath.cos(a) for a in p[3:]], [mpmath.sin(a) for a in p[3:]]
+        return _mpmath_projection([point], p[:3], cos, sin, z)[0][0][k]
+
+    def derivative(p0, col, point, k):
+        def along(t):
+            return coordinate([t if m == col else v for m, v in enumerate(p0)], point, k)
+
+        # central difference, step 1e-12: truncation ~1e-24, rounding ~1e-38 at 50 digits
+        return mpmath.diff(along, p0[col], h=mpmath.mpf("1e-12"))
+
+    worst = 0.0
+    with mpmath.workdps(50):
+        p0 = [mpmath.mpf(v) for v in (*centre, *opk)]
+        for col in range(6):
+            ref = [[derivative(p0, col, point, k) for k in (0, 1)] for point in objects]
+            scale = max(abs(v) for row in ref for v in row)
+            for i, row in enumerate(ref):
+                for k in (0, 1):
+                    err = abs(mpmath.mpf(jac[i, k, col]) - row[k]) / scale
+                    worst = max(worst, float(err))
+    return worst
+
+
+def test_kernel_design_matrix_at_utm_coordinates_matches_mpmath() -> None:
+    # measured with the unreduced kernel (X, X0 as inputs): 1.6e-13 at this example
+    objects, centre, opk, z = _eight_point_example()
+    _, _, jac = collinearity(objects, centre, opk, z)
+    assert _design_matrix_error(jac, objects, centre, opk, z) < 1e-14
 
 
 # ---------------------------------------------------------------------- the iteration
