@@ -361,6 +361,18 @@ def test_condition_matches_finite_differences() -> None:
             assert abs(q.condition / ref - 1) < 1e-6, (q.condition, ref)
 
 
+def test_condition_does_not_follow_a_reused_input_array() -> None:
+    # Pose.condition is computed when first read, from the problem kept in the Pose: a caller
+    # that overwrites its object array in between must not change it
+    prob = poselib_protocol(2, np.random.default_rng(22))
+    objects = prob.objects[0].copy()
+    poses = resection.p3p(prob.image[0], objects, prob.camera_constant[0])
+    assert poses
+    objects[:] = prob.objects[1]
+    for q in poses:
+        assert abs(q.condition / _fd_condition(q, prob.objects[0]) - 1) < 1e-6
+
+
 def test_condition_grows_towards_degeneracy() -> None:
     # object points on a circle in Z = 0; centre at height 3 over a point at distance ρ from
     # the axis of the circle's cylinder (ρ = 1: on the danger cylinder) — R = I looks down −Z

@@ -666,12 +666,16 @@ def p3p(
     _check_distinct(image - pp, "image_points", "image", float(z))
     _check_distinct(objects, "object_points", "object")
     res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
+    # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
+    # the caller's own array, which the caller may overwrite before asking)
+    kept = objects.copy()
+    kept.setflags(write=False)
     return [
         Pose(
             res.rotation[0, j].copy(),
             res.centre[0, j].copy(),
             tuple(float(v) for v in res.scales[0, j]),
-            (objects, float(z)),  # for Pose.condition, computed when asked for
+            (kept, float(z)),
         )
         for j in range(4)
         if res.valid[0, j]
