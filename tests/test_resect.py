@@ -329,6 +329,25 @@ def test_bad_input_raises_naming_the_argument(kwargs: dict, name: str) -> None:
         resect(**args)
 
 
+@pytest.mark.parametrize("size", [1e-140, 1e-100, 1e100, 1e140])
+def test_extreme_object_scales_within_the_accepted_range(size: float) -> None:
+    # exact data scaled by `size` (the image does not change): the pose scales with it. Before
+    # the triple areas were computed on pre-scaled values, 1e-140 and 1e-100 raised "no P3P
+    # pose ... in front of the camera" (the areas underflowed: every triple looked collinear)
+    xy, objects, rot, centre = _scene(3, n=8)
+    res = resect(xy, objects * size, Z)
+    assert res.converged
+    assert np.abs(res.rotation - rot).max() < 1e-9
+    assert np.abs(res.centre / size - centre).max() < 1e-9 * np.abs(centre).max()
+
+
+@pytest.mark.parametrize("size", [1e-160, 1e160])
+def test_object_scales_outside_the_range_are_refused(size: float) -> None:
+    xy, objects, _, _ = _scene(3, n=8)
+    with pytest.raises(ValueError, match=r"object_points: they span .* rescale"):
+        resect(xy, (objects - objects.mean(axis=0)) * size, Z)
+
+
 def test_inconsistent_data_raise_instead_of_a_bad_pose() -> None:
     _, objects, _, _ = _scene(0, n=6)
     # every image point at the principal point: no pose sees six distinct points there

@@ -51,6 +51,10 @@ CENTRE_TOLERANCE = 1e-10
 DIVERGENCE = 1e6
 #: Object points count as collinear when their second singular value is below this × the first.
 COLLINEAR_TOLERANCE = 1e-9
+#: Extent of the object points (largest offset from their centroid) accepted: the collinearity
+#: equations square coordinate offsets, which underflow below ~1.5e-154 and overflow above
+#: ~1.3e154.
+MIN_OBJECT_SIZE, MAX_OBJECT_SIZE = 1e-150, 1e150
 
 
 @dataclass(frozen=True, eq=False)  # (as Pose: arrays have no plain ==)
@@ -113,6 +117,12 @@ def validate(
         raise ValueError("image_points: all points coincide: no resection")
     centred = objects - objects.mean(axis=0)
     big = np.abs(centred).max()
+    if 0 < big < MIN_OBJECT_SIZE or big > MAX_OBJECT_SIZE:
+        raise ValueError(
+            f"object_points: they span {big:.1e} units, outside [{MIN_OBJECT_SIZE:.0e}, "
+            f"{MAX_OBJECT_SIZE:.0e}], where the squares in the collinearity equations under- or "
+            "overflow: rescale the coordinates"
+        )
     # scale-invariant collinearity test (the SVD of 1e-200-sized values underflows)
     sv = np.linalg.svd(centred / big if big > 0 else centred, compute_uv=False)
     if not sv[0] > 0 or sv[1] <= COLLINEAR_TOLERANCE * sv[0]:
@@ -124,8 +134,13 @@ def validate(
 
 
 def object_spread(objects: Array) -> float:
-    """RMS distance of the object points from their centroid (the length scale of tolerances)."""
-    return float(np.sqrt(np.mean(np.sum((objects - objects.mean(axis=0)) ** 2, axis=1))))
+    """RMS distance of the object points from their centroid (the length scale of tolerances),
+    from pre-scaled offsets (their squares would overflow at 1e200, underflow at 1e-200)."""
+    centred = objects - objects.mean(axis=0)
+    big = float(np.abs(centred).max()) if centred.size else 0.0
+    if not big > 0:
+        return 0.0 if big == 0 else float("nan")
+    return big * float(np.sqrt(np.mean(np.sum((centred / big) ** 2, axis=1))))
 
 
 def reproject(rotation: Array, centre: Array, objects: Array, z: float) -> tuple[Array, Array]:
@@ -168,10 +183,22 @@ def collinearity(objects: Array, centre: Array, opk: Array, z: float) -> tuple[A
     return xy, np.broadcast_to(out[2], n).copy(), jac
 
 
+def column_norms(jac: Array) -> Array:
+    """Euclidean norm of each column of ``jac`` (1 for a zero column), without overflow or
+    underflow of the squares (the centre columns scale as 1/object size: 1e170 for 1e-170-sized
+    coordinates)."""
+    top = np.abs(jac).max(axis=0)
+    top = np.where(top > 0, top, 1.0)
+    norms = top * np.linalg.norm(jac / top, axis=0)
+    return np.where(norms > 0, norms, 1.0)
+
+
 def solve_normal(jac: Array, rhs: Array) -> Array:
-    """Least-squares Δp for J Δp ≈ r (column-equilibrated: metres and radians mix)."""
-    norms = np.linalg.norm(jac, axis=0)
-    norms = np.where(norms > 0, norms, 1.0)
+    """Least-squares Δp for J Δp ≈ r (column-equilibrated: metres and radians mix); NaN where
+    J or r is not finite (the callers stop there and report non-convergence)."""
+    if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(rhs))):
+        return np.full(jac.shape[1], np.nan)
+    norms = column_norms(jac)
     step, *_ = np.linalg.lstsq(jac / norms, rhs, rcond=None)
     return step / norms
 
@@ -189,8 +216,7 @@ def precision(residuals: Array, jac: Array) -> tuple[float | None, Array | None]
         return None, None
     sigma0 = float(np.sqrt(np.sum(residuals**2) / redundancy))
     a = jac.reshape(-1, 6)
-    norms = np.linalg.norm(a, axis=0)
-    norms = np.where(norms > 0, norms, 1.0)
+    norms = column_norms(a)
     an = a / norms
     with np.errstate(all="ignore"):
         qn = np.linalg.pinv(an.T @ an)

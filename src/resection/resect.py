@@ -96,9 +96,14 @@ def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.in
     v = image[triples] / z  # (m, 3, 2)
     d1, d2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
     area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
-    o = objects[triples]
+    # the area test is scale-free: on points centred and divided by their largest offset, so
+    # that neither 1e-200- nor 1e200-sized coordinates under- or overflow in the products
+    centred = objects - objects.mean(axis=0)
+    big = np.abs(centred).max()
+    unit = centred / (big if big > 0 else 1.0)
+    o = unit[triples]
     oa = 0.5 * np.linalg.norm(np.cross(o[:, 1] - o[:, 0], o[:, 2] - o[:, 0]), axis=-1)
-    spread = object_spread(objects) ** 2
+    spread = object_spread(unit) ** 2
     return np.where(oa > 1e-9 * spread, area, -1.0)
 
 
