@@ -107,8 +107,33 @@ def collinearity_equations() -> tuple[sp.Expr, sp.Expr]:
     it, and Luhmann's −z u₁/u₃ would print a different (equal) expression.
     """
     u = camera_vector()
-    lam = sp.solve(sp.Eq(u[2], -s.z * sp.Symbol("lam")), sp.Symbol("lam"))[0]
+    lam = scale_factor()
     return (u[0] / lam, u[1] / lam)
+
+
+@cache
+def scale_factor() -> sp.Expr:
+    """λ of eq. 1 from its third row u₃ = −λ z (solved by sympy): −u₃/z, positive in front of
+    the camera."""
+    lam = sp.Symbol("lam")
+    return sp.solve(sp.Eq(camera_vector()[2], -s.z * lam), lam)[0]
+
+
+#: Names of the design-matrix columns in the generated kernel's outputs.
+PARAMETER_NAMES = ("X0", "Y0", "Z0", "omega", "phi", "kappa")
+
+
+@cache
+def kernel_outputs() -> tuple[tuple[str, sp.Expr], ...]:
+    """(name, expression) of every output of the generated collinearity kernel, before the
+    reduction: x, y (:func:`collinearity_equations`), λ (:func:`scale_factor`) and the design
+    matrix ∂(x, y)/∂(X0, Y0, Z0, ω, φ, κ) row by row."""
+    xe, ye = collinearity_equations()
+    jac = design_matrix()
+    outputs = [("x", xe), ("y", ye), ("lam", scale_factor())]
+    for row, coord in enumerate(("x", "y")):
+        outputs += [(f"d{coord}_d{n}", jac[row, col]) for col, n in enumerate(PARAMETER_NAMES)]
+    return tuple(outputs)
 
 
 @cache
@@ -116,8 +141,7 @@ def collinearity_check() -> sp.Matrix:
     """Eq. 1's residual X − X0 − λ R (x, y, −z) at x, y of :func:`collinearity_equations` and
     λ = −u₃/z, simplified: zero proves the collinearity equations are eq. 1 solved for x, y."""
     xe, ye = collinearity_equations()
-    u = camera_vector()
-    lam = -u[2] / s.z
+    lam = scale_factor()
     v = sp.Matrix([xe, ye, -s.z])
     res = object_point() - s.centre() - lam * opk_rotation() * v
     return res.applyfunc(lambda e: sp.trigsimp(sp.cancel(sp.expand(e))))
@@ -157,8 +181,7 @@ def reduction_check() -> tuple[sp.Matrix, sp.Matrix]:
     the centre, are minus the Jacobian with respect to the reduced coordinates.
     """
     xe, ye = collinearity_equations()
-    lam = -camera_vector()[2] / s.z
-    outputs = sp.Matrix([xe, ye, lam, *design_matrix()])
+    outputs = sp.Matrix([e for _, e in kernel_outputs()])
     invariance = _translated(outputs).jacobian(s.CENTRE).applyfunc(to_trig_symbols)
     xy = sp.Matrix([reduced(xe), reduced(ye)])
     centre_columns = design_matrix()[:, :3].applyfunc(reduced)

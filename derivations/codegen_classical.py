@@ -36,8 +36,6 @@ INPUTS = (
     *(cl.SIN[a] for a in cl.ANGLES),
 )
 
-_PARAMETER_NAMES = ("X0", "Y0", "Z0", "omega", "phi", "kappa")
-
 
 @cache
 def kernel() -> cg.Kernel:
@@ -45,14 +43,7 @@ def kernel() -> cg.Kernel:
     invariance, chain = cl.reduction_check()
     if not (is_zero(invariance) and is_zero(chain)):
         raise RuntimeError("the collinearity equations do not reduce to X - X0")
-    xe, ye = cl.collinearity_equations()
-    lam = -cl.camera_vector()[2] / s.z
-    jac = cl.design_matrix()
-    outputs = [("x", xe), ("y", ye), ("lam", lam)]
-    for row, coord in enumerate(("x", "y")):
-        for col, name in enumerate(_PARAMETER_NAMES):
-            outputs.append((f"d{coord}_d{name}", jac[row, col]))
-    outputs = [(n, cl.to_trig_symbols(cl.reduced(e))) for n, e in outputs]
+    outputs = [(n, cl.to_trig_symbols(cl.reduced(e))) for n, e in cl.kernel_outputs()]
     return cg.Kernel(
         "collinearity",
         "Computed image coordinates, scale factor and design matrix of the collinearity equations",
