@@ -36,3 +36,12 @@ def test_radicals_only_when_expansion_settles_it():
         is_zero(sp.sqrt(t + 1) - sp.sqrt(t))
     with pytest.raises(ValueError, match="m: not a rational function"):
         is_zero(sp.sin(a) ** 2 + sp.cos(a) ** 2 - 1)  # true, but not decided here
+
+
+def test_irrational_constants_are_not_decided_by_expansion():
+    # both are identically zero; expand alone leaves them non-zero, so a False would be wrong
+    with pytest.raises(ValueError, match="m: not a rational function"):
+        is_zero(1 / (1 + sp.sqrt(2)) - (sp.sqrt(2) - 1))
+    with pytest.raises(ValueError, match="m: not a rational function"):
+        is_zero(sp.sin(1) ** 2 + sp.cos(1) ** 2 - 1)
+    assert is_zero(sp.sqrt(2) * (a + 1) - sp.sqrt(2) * a - sp.sqrt(2))  # expansion settles it
