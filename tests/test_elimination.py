@@ -228,49 +228,20 @@ def test_count_map_matches_exact_counts():
             assert counts[iy, ix] == exact.positive, (xv, yv)
 
 
-#: count_map on two 9 × 9 grids of centres (X0, Y0 in −10, −7.5, …, 10; rows Y0, columns X0) at
-#: heights 6 and 3, as computed by the hand-typed numpy cosine system and Jacobian that
-#: count_map used before they were lambdified from the derived system (regression pin).
-#: test_pinned_counts_are_exact checks every entry against the exact count.
-PINNED_GRID = np.linspace(-10, 10, 9)
-PINNED_COUNTS = {
-    6.0: [
-        [2, 2, 2, 2, 2, 2, 2, 2, 2],
-        [2, 2, 2, 2, 2, 1, 1, 2, 2],
-        [2, 2, 2, 4, 2, 1, 1, 1, 2],
-        [2, 2, 2, 2, 3, 3, 1, 1, 2],
-        [2, 2, 3, 2, 1, 2, 2, 2, 2],
-        [2, 2, 4, 4, 2, 2, 4, 2, 2],
-        [2, 2, 4, 4, 2, 1, 2, 2, 2],
-        [2, 2, 2, 2, 2, 2, 2, 2, 2],
-        [2, 2, 2, 2, 2, 2, 2, 2, 2],
-    ],
-    3.0: [
-        [2, 2, 2, 2, 2, 2, 2, 2, 2],
-        [2, 2, 2, 2, 2, 1, 1, 1, 2],
-        [2, 2, 2, 3, 1, 1, 1, 1, 2],
-        [2, 2, 1, 1, 1, 1, 1, 1, 2],
-        [2, 2, 2, 1, 1, 1, 1, 2, 2],
-        [2, 2, 1, 1, 1, 1, 3, 2, 2],
-        [2, 2, 2, 3, 2, 1, 1, 2, 2],
-        [2, 2, 2, 2, 1, 1, 2, 2, 2],
-        [2, 2, 2, 2, 2, 2, 2, 2, 2],
-    ],
-}
+#: centres X0, Y0 in −10, −7.5, …, 10 (multiples of 1/2: exact as fractions)
+GRID = np.linspace(-10, 10, 9)
 
 
-@pytest.mark.parametrize("h", sorted(PINNED_COUNTS))
-def test_count_map_pinned_grid(h):
-    assert solutions.count_map(PINNED_GRID, PINNED_GRID, h).tolist() == PINNED_COUNTS[h]
-
-
-@pytest.mark.parametrize("h", sorted(PINNED_COUNTS))
-def test_pinned_counts_are_exact(h):
-    for iy, yv in enumerate(PINNED_GRID):
-        for ix, xv in enumerate(PINNED_GRID):
-            centre = (Fraction(xv), Fraction(yv), Fraction(h))  # multiples of 1/2: exact
+@pytest.mark.parametrize("h", [6.0, 3.0])
+def test_count_map_on_a_grid_equals_the_exact_counts(h):
+    # (the counts of the hand-typed numpy system count_map used before it was lambdified from
+    # the derived one were the same on these grids)
+    counts = solutions.count_map(GRID, GRID, h)
+    for iy, yv in enumerate(GRID):
+        for ix, xv in enumerate(GRID):
+            centre = (Fraction(xv), Fraction(yv), Fraction(h))
             exact = solutions.positive_solutions(solutions.instance(centre)).positive
-            assert PINNED_COUNTS[h][iy][ix] == exact, (xv, yv, h)
+            assert counts[iy, ix] == exact, (xv, yv, h)
 
 
 def _hand_typed_cosine(s, cos, q):
@@ -308,8 +279,7 @@ def test_lambdified_cosine_system_equals_hand_typed(seed):
 
 def test_double_root_lies_on_danger_cylinder():
     (ux, uy), radius = solutions.danger_circle()
-    assert (ux, uy) == (0.0, 0.0) and radius == 5.0
-    assert np.hypot(-4 - ux, 3 - uy) == radius  # the centre (−4, 3, 4) is on it
+    assert (ux, uy) == (0.0, 0.0) and radius == 5.0  # so the centre (−4, 3, 4) is on it
     e = solutions.primitive_eliminant(solutions.instance((-4, 3, 4)))
     assert sp.rem(e.as_expr(), (L1 - 4) ** 2, L1) == 0  # true λ1 = 4 is a double root
 
