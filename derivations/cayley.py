@@ -346,7 +346,7 @@ def _eq2_verdict() -> Verdict:
         "det(I − S) = 1 + a² + b² + c²": is_zero(det_i_minus_s() - (1 + a**2 + b**2 + c**2)),
         "(I − S) R − (I + S) = 0 (used for eq. 4)": is_zero(left_multiplier_residual()),
         "RᵀR − I = 0": is_zero(orthogonality_residual()),
-        "det R − 1 = 0": determinant_residual() == 0,
+        "det R − 1 = 0": is_zero(rotation_matrix().det() - 1),
     }
     failed = [k for k, ok in checks.items() if not ok]
     return holds_if_proved(

@@ -18,8 +18,9 @@ def is_zero(m: sp.Expr | sp.MatrixBase) -> bool:
 
     A polynomial entry with rational coefficients is expanded (its expanded form is canonical,
     and cheaper to reach than ``cancel``'s); any other rational function with rational
-    coefficients is cancelled (the p/q normal form). An entry that is neither is refused with ``ValueError`` unless it expands to 0 (radicals,
-    trigonometric functions: no other answer here would be a proof).
+    coefficients is cancelled (the p/q normal form). An entry that is neither is refused with
+    ``ValueError`` unless it expands to 0 (radicals, trigonometric functions: no other answer
+    here would be a proof).
     """
     entries = m if isinstance(m, sp.MatrixBase) else (m,)
     for e in entries:

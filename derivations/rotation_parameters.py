@@ -67,7 +67,7 @@ def observation_equations() -> tuple[sp.Matrix, sp.Matrix]:
     lhs = sp.Matrix([sp.expand(-f.xreplace(zero)) for f in rows])
     # f must be exactly affine in (a, b, c), otherwise eq. 13 would not be a linear system.
     rest = sp.Matrix(rows) - (A * _unknowns() - lhs)
-    if rest.applyfunc(sp.expand) != sp.zeros(9, 1):
+    if not is_zero(rest):
         raise RuntimeError("eq. 6 is not affine in (a, b, c)")
     return lhs, A
 
@@ -284,7 +284,7 @@ def _printed_is_mirror(seed: int = COUNTEREXAMPLE_SEED) -> bool:
     config = rational_configuration(seed)
     data = data_substitution(config)
     abc = solve_rotation_parameters(data, form="printed")
-    consistent = observation_residual(data, abc, form="printed") == sp.zeros(9, 1)
+    consistent = is_zero(observation_residual(data, abc, form="printed"))
     r = rotation_matrix().xreplace(dict(zip(s.CAYLEY, abc, strict=True)))
     return consistent and is_zero(r - mirror_rotation(config))
 
