@@ -240,17 +240,14 @@ def gram_lex_basis() -> dict[sp.Symbol, sp.Expr]:
     leading monomials, so it maps the reduced basis to the reduced basis of the Gram ideal over
     that extension — which, the ideal being defined over QQ(g, D), has its coefficients there.
     Checked: every coefficient is even in each r_i (raises otherwise) before r_i² → g_ii.
-    About 15 s.
+    About 12 s.
     """
     from derivations.elimination import systems
 
     s = [systems.S[i] for i in (3, 2, 1)]
     basis = symbolic_lex_basis(systems.cosine_system(), (s[2], s[1], s[0]))
     r = {i: sp.Symbol(f"r_{i}", positive=True) for i in (1, 2, 3)}
-    sub: dict[sp.Symbol, sp.Expr] = {systems.S[i]: systems.lam[i] * r[i] for i in (1, 2, 3)}
-    for i, j in systems.PAIRS:
-        sub[systems.COS[(i, j)]] = systems.gram(i, j) / (r[i] * r[j])
-        sub[systems.Q[(i, j)]] = systems.D[(i, j)]
+    sub = systems.cosine_to_gram(roots=r)
     back = {r[i]: sp.sqrt(systems.gram(i, i)) for i in (1, 2, 3)}
     l1 = systems.lam[1]
     out = {}

@@ -106,11 +106,13 @@ def cosine_system() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     return tuple(sp.expand(f.subs({DIST[p] ** 2: Q[p] for p in PAIRS})) for f in form.system)
 
 
-def cosine_to_gram() -> dict[sp.Symbol, sp.Expr]:
-    """s_i → λ_i √g_ii, cos γ_ij → g_ij/√(g_ii g_jj), q_ij → D_ij (unit rays of eq. 12)."""
-    sub: dict[sp.Symbol, sp.Expr] = {S[i]: lam[i] * sp.sqrt(gram(i, i)) for i in (1, 2, 3)}
+def cosine_to_gram(roots: dict[int, sp.Expr] | None = None) -> dict[sp.Symbol, sp.Expr]:
+    """s_i → λ_i r_i, cos γ_ij → g_ij/(r_i r_j), q_ij → D_ij (unit rays of eq. 12), where
+    r_i = √g_ii unless ``roots`` gives other symbols for them."""
+    r = roots or {i: sp.sqrt(gram(i, i)) for i in (1, 2, 3)}
+    sub: dict[sp.Symbol, sp.Expr] = {S[i]: lam[i] * r[i] for i in (1, 2, 3)}
     for i, j in PAIRS:
-        sub[COS[(i, j)]] = gram(i, j) / sp.sqrt(gram(i, i) * gram(j, j))
+        sub[COS[(i, j)]] = gram(i, j) / (r[i] * r[j])
         sub[Q[(i, j)]] = D[(i, j)]
     return sub
 
