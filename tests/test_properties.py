@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
 import resection
@@ -142,15 +142,14 @@ def sigma_min(p: Problem) -> float:
     return float(np.linalg.svd(np.vstack(rows), compute_uv=False)[-1])
 
 
-#: The solver's own condition estimate (``Pose.condition`` of p3p solutions), if it has one.
-SOLVER_CONDITION = getattr(sys.modules["resection.p3p"], "condition", None)
+#: The solver's own condition estimate (the function behind ``Pose.condition``); only compared
+#: with the stand-in here, never used to decide what the solver must find.
+SOLVER_CONDITION = sys.modules["resection.p3p"].condition
 
 
 def condition(p: Problem) -> float:
-    """The condition of the TRUE pose: the solver's estimate (:data:`SOLVER_CONDITION`, the
-    function behind ``Pose.condition``) evaluated there, else the stand-in 1/σ_min(J)."""
-    if SOLVER_CONDITION is not None:
-        return float(SOLVER_CONDITION(p.rotation, p.centre, p.objects, p.z))
+    """The condition of the TRUE pose by this file's independent stand-in 1/σ_min(J) (not the
+    solver's estimate: the properties must not rest on the code they test)."""
     s = sigma_min(p)
     return 1.0 / s if s > 0 else np.inf
 
@@ -277,8 +276,7 @@ def run_p3p(p: Problem) -> None:
     check_solutions(p, rotation, centre, "p3p")
     for q in poses:
         assert len(q.scales) == 3 and np.all(np.isfinite(q.scales)) and min(q.scales) > 0
-        if SOLVER_CONDITION is not None:
-            assert q.condition is not None and q.condition > 0 and not np.isnan(q.condition)
+        assert q.condition > 0 and not np.isnan(q.condition)
 
 
 def run_batch(p: Problem) -> None:
@@ -393,7 +391,6 @@ def test_resect_exact_data(case) -> None:
         assert err <= FOUND, err
 
 
-@pytest.mark.skipif(SOLVER_CONDITION is None, reason="the solver exposes no condition yet")
 @settings(SETTINGS, max_examples=200)
 @given(problems("general"))
 def test_solver_condition_equals_the_stand_in(p: Problem) -> None:
@@ -401,9 +398,9 @@ def test_solver_condition_equals_the_stand_in(p: Problem) -> None:
     the skew matrices here, not from the generated kernel) agree at the true pose, and each
     returned solution's ``Pose.condition`` is the estimate at that solution."""
     s = sigma_min(p)
-    if s < 1e-6:
-        return  # near-singular J: both are large, agreement only to rounding of σ_min
-    assert condition(p) * s == pytest.approx(1.0, rel=1e-6)
+    assume(s >= 1e-6)  # near-singular J: both are large, agreement only to rounding of σ_min
+    solver = SOLVER_CONDITION(p.rotation, p.centre, p.objects, p.z)
+    assert solver * s == pytest.approx(1.0, rel=1e-6)
     for q in resection.p3p(p.image, p.objects, p.z, p.pp):
         assert q.condition == pytest.approx(
             SOLVER_CONDITION(q.rotation, q.centre, p.objects, p.z), rel=1e-9
