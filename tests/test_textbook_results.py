@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import dewitt_m, load_textbook
+from helpers import load_textbook
 
 from resection import resect, rotations
 
@@ -49,11 +49,7 @@ def zhang_r(phi: float, omega: float, kappa: float) -> np.ndarray:
     )
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_dewitt_matrix_is_the_transpose_of_our_omega_phi_kappa(seed: int) -> None:
-    # the JSON's statement: M = R_Z(κ)ᵀ R_Y(φ)ᵀ R_X(ω)ᵀ = Rᵀ with R = opk_to_matrix
-    opk = np.random.default_rng(seed).uniform(-1.5, 1.5, 3)
-    assert np.abs(dewitt_m(*opk) - rotations.opk_to_matrix(opk).T).max() < 1e-15
+# (Dewitt's M = Rᵀ with R = opk_to_matrix, the JSON's statement: tests/test_rotations.py)
 
 
 @pytest.mark.parametrize("seed", range(5))

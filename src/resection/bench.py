@@ -276,7 +276,8 @@ def _need_compiled(backend: str) -> None:
 
 
 def solve_resection(prob: Problems, backend: str = "compiled") -> tuple[Solutions, float]:
-    """``resection.p3p`` called once per problem (with its input checks and Pose.condition)."""
+    """``resection.p3p`` called once per problem (with its input checks; ``Pose.condition`` is
+    computed only when read, so not timed here)."""
     _need_compiled(backend)
     t0 = time.perf_counter()
     out = [

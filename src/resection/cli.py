@@ -187,7 +187,7 @@ def _json_number(value: float | None) -> float | None:
 
 
 def _condition(pose: Pose) -> float | None:
-    return _json_number(getattr(pose, "condition", None))
+    return _json_number(pose.condition)
 
 
 def _resection_json(res, ids: list[str]) -> dict:
@@ -218,7 +218,7 @@ def _pose_lines(pose: Pose, ids: list[str], lam_label: str) -> list[str]:
     if pose.scales is not None:
         lam = "  ".join(f"{pid}: {_fmt(v)}" for pid, v in zip(ids, pose.scales, strict=True))
         lines.append(f"  {lam_label:<19}{lam}")
-    if getattr(pose, "condition", None) is not None:
+    if pose.condition is not None:
         lines.append(f"  condition          {pose.condition:.3g}")
     return lines
 
