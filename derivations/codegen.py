@@ -961,7 +961,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
         if (!isfinite(image[i][0]) || !isfinite(image[i][1])) return 0;
         for (c = 0; c < 3; ++c) {
             if (!isfinite(object[i][c])) return 0;
-            centroid[c] += object[i][c] * (1.0 / 3.0);
+            centroid[c] += object[i][c] / 3.0; /* (divided: see the centroid in p3p.py) */
         }
     }
     /* normalisation: image vectors (x/z, y/z, -1); objects centred, unit RMS radius */

@@ -407,6 +407,37 @@ def test_solver_condition_equals_the_stand_in(p: Problem) -> None:
         )
 
 
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_equal_depths_twin_solutions(backend: str) -> None:
+    """A special-regime draw of a CI run (equal depths; one image point 1e-148 off an axis): two
+    solutions 5e-4 apart share the eliminant's double root v = 1, and Newton from both twin
+    starts can reach the same one. Found or missed at the rounding level (a centroid formed
+    with × 1/3 instead of / 3 lost the second solution in C): a pin, not a proof."""
+    if backend == "compiled" and not resection.compiled.available():
+        pytest.skip(resection.compiled.reason())
+    p = make_problem(
+        axis=(0.9474350256943511, 1e-09, 0.9474350256943511),
+        angle=0.9681615829470704,
+        half_fov=1.4814177502929746,
+        dirs=[
+            [-0.19168500447753956, 0.3362267184229266],
+            [-1e-05, 1e-150],
+            [0.9474350256943511, 1e-09],
+        ],
+        depths=[1.0, 1.0, 1.0],
+        scale=270.2427118131282,
+        offset=(0.0, 0.0, 0.0),
+        z=60.22359668427874,
+        pp=[0.0, 0.0],
+        collinear=None,
+    )
+    assert recoverable(p)
+    poses = resection.p3p(p.image, p.objects, p.z, p.pp, backend=backend)
+    check_solutions(
+        p, np.array([q.rotation for q in poses]), np.array([q.centre for q in poses]), backend
+    )
+
+
 # ------------------------------------------------- the properties can fail (not vacuous)
 
 

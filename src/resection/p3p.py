@@ -281,8 +281,10 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     n = image.shape[0]
     with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
         img = image / z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
-        # each third first, as in C: no overflow at 1e308
-        centroid = (objects * (1.0 / 3.0)).sum(axis=1)
+        # each third first, as in C: no overflow at 1e308. Divided, not multiplied by 1/3: the
+        # rounding of the centroid decides a knife-edge case of tests/test_properties.py
+        # (test_equal_depths_twin_solutions), whose second solution is missed with 1/3
+        centroid = (objects / 3.0).sum(axis=1)
         centred = objects - centroid[:, None]
         # RMS radius computed on pre-scaled values (squares of 1e200 overflow, 1e-200 underflow)
         big = np.abs(centred).max(axis=(1, 2))
