@@ -408,15 +408,23 @@ def test_solver_condition_equals_the_stand_in(p: Problem) -> None:
 
 
 @pytest.mark.parametrize("backend", ["numpy", "compiled"])
-def test_equal_depths_twin_solutions(backend: str) -> None:
-    """A special-regime draw of a CI run (equal depths; one image point 1e-148 off an axis): two
+@pytest.mark.parametrize(
+    ("axis", "z"),
+    [
+        ((0.9474350256943511, 1e-09, 0.9474350256943511), 60.22359668427874),
+        ((1.0, 1.0, 1.0), 0.6431540303744459),
+    ],
+)
+def test_equal_depths_twin_solutions(backend: str, axis: tuple, z: float) -> None:
+    """Two special-regime draws (equal depths; one image point 1e-148 off an axis): two
     solutions 5e-4 apart share the eliminant's double root v = 1, and Newton from both twin
-    starts can reach the same one. Found or missed at the rounding level (a centroid formed
-    with × 1/3 instead of / 3 lost the second solution in C): a pin, not a proof."""
+    starts reached the same one; which was missed depended on rounding (a centroid formed
+    with × 1/3 or / 3 lost one case or the other, on both backends). Found since the second-root
+    start along the null direction of J (``_second_root``, ``rp3p_second_root``)."""
     if backend == "compiled" and not resection.compiled.available():
         pytest.skip(resection.compiled.reason())
     p = make_problem(
-        axis=(0.9474350256943511, 1e-09, 0.9474350256943511),
+        axis=axis,
         angle=0.9681615829470704,
         half_fov=1.4814177502929746,
         dirs=[
@@ -427,7 +435,7 @@ def test_equal_depths_twin_solutions(backend: str) -> None:
         depths=[1.0, 1.0, 1.0],
         scale=270.2427118131282,
         offset=(0.0, 0.0, 0.0),
-        z=60.22359668427874,
+        z=z,
         pp=[0.0, 0.0],
         collinear=None,
     )

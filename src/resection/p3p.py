@@ -53,7 +53,10 @@ near-double root), both positive roots of eq. 12 for (1, 2) become candidates (a
 near-double root: the back-substituted λ2 and the root farther from it). A *finite*
 negative λ2 that satisfies eq. 12 is a real solution of eq. 12 behind the camera and is
 dropped at once (restarting it from eq. 12 for (1, 2) would cost up to
-:data:`EXTRA_NEWTON_STEPS` Newton steps and find nothing new). Solutions are
+:data:`EXTRA_NEWTON_STEPS` Newton steps and find nothing new). Two solutions close to one
+double root can both be missed from these starts (Newton reaches one of them twice): every
+converged near candidate also gives a start at the second root along the null direction of
+the λ-Jacobian (:func:`_second_root`). Solutions are
 those with every λ_i > 0; duplicates (a double root found twice) are removed.
 Order: increasing λ1 (the scale factor of the first point, i.e. its distance along the ray
 divided by |v_1|).
@@ -148,9 +151,10 @@ def _per_problem(value: ArrayLike, name: str, n: int, tail: tuple[int, ...]) -> 
 # ---------------------------------------------------------------------------------- solver
 
 
-#: Candidate slots per problem: four quartic roots, and a second candidate for each where the
-#: back-substitution's fallback has two positive roots.
-SLOTS = 8
+#: Candidate slots per problem: four quartic roots (0–3), a second candidate for each where the
+#: back-substitution's fallback has two positive roots (4–7), and the second-root start of each
+#: converged near candidate (8–15).
+SLOTS = 16
 
 #: Problems per vectorised block (keeps the temporaries in cache).
 BLOCK = 4096
@@ -208,6 +212,46 @@ def _better_fallback(gs: list[Array], lams: list[Array], res: Array) -> tuple[Ar
         best = np.where(better, cand, best)
         res = np.where(better, r_b, res)
     return best, res
+
+
+def _second_root(gs: list[Array], lams: list[Array]) -> tuple[list[Array], Array]:
+    """Start for a second solution of eq. 12 near the solution λ, and where it exists.
+
+    F is quadratic: F(λ + δ) = F(λ) + J δ + Q(δ), Q(δ) = F(δ) + d (the quadratic part), so the
+    columns of J are (F(λ + h e_k) − F(λ) − Q(h e_k)) / h, all from the generated residual
+    kernel. A second solution λ + δ has J δ + Q(δ) = 0; near a double root J is nearly
+    singular and δ ≈ t n along its null direction n (a cross product of two rows of J, the pair
+    with the largest one) with t = −uᵀJn / uᵀQ(n), u the left null direction (columns).
+    """
+    h = np.abs(lams[0]) + np.abs(lams[1]) + np.abs(lams[2])
+    g0 = [*gs[:6], *(np.zeros_like(v) for v in gs[6:9])]  # d = 0: the quadratic part Q
+
+    def q(vec):
+        return np.stack(k.scale_residual(*g0, *vec), axis=-1)
+
+    base = np.stack(k.scale_residual(*gs, *lams), axis=-1)
+    cols = []
+    for c in range(3):
+        step = [v + (h if i == c else 0.0) for i, v in enumerate(lams)]
+        e = [h if i == c else np.zeros_like(h) for i in range(3)]
+        cols.append((np.stack(k.scale_residual(*gs, *step), axis=-1) - base - q(e)) / h[:, None])
+    jac = np.stack(cols, axis=-1)  # (m, 3, 3): rows F_ij, columns λ_k
+
+    def null(rows):  # (m, 3, 3) → the largest cross product of two of the three rows, unit
+        cands = np.stack([np.cross(rows[:, a], rows[:, b]) for a, b in ((0, 1), (1, 2), (2, 0))], 1)
+        size = np.linalg.norm(cands, axis=-1)
+        best = np.take_along_axis(cands, size.argmax(axis=1)[:, None, None], 1)[:, 0]
+        return best / np.maximum(size.max(axis=1), np.finfo(float).tiny)[:, None]
+
+    n_vec = null(jac)
+    u_vec = null(np.swapaxes(jac, 1, 2))
+    jn = np.einsum("mi,mij,mj->m", u_vec, jac, n_vec)
+    qn = np.einsum("mi,mi->m", u_vec, q(list(n_vec.T)))
+    with np.errstate(all="ignore"):
+        t = -jn / qn
+    start = [v + t * n_vec[:, i] for i, v in enumerate(lams)]
+    ok = np.isfinite(t) & (t != 0) & _all_finite(*start)
+    return [np.where(ok, v, 1.0) for v in start], ok
 
 
 def _negligible(step: tuple[Array, ...], lams: tuple[Array, ...] | list[Array]) -> Array:
@@ -281,10 +325,8 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     n = image.shape[0]
     with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
         img = image / z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
-        # each third first, as in C: no overflow at 1e308. Divided, not multiplied by 1/3: the
-        # rounding of the centroid decides a knife-edge case of tests/test_properties.py
-        # (test_equal_depths_twin_solutions), whose second solution is missed with 1/3
-        centroid = (objects / 3.0).sum(axis=1)
+        # each third first, as in C: no overflow at 1e308
+        centroid = (objects * (1.0 / 3.0)).sum(axis=1)
         centred = objects - centroid[:, None]
         # RMS radius computed on pre-scaled values (squares of 1e200 overflow, 1e-200 underflow)
         big = np.abs(centred).max(axis=(1, 2))
@@ -350,58 +392,80 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
                 lams = [np.concatenate([v, e]) for v, e in zip(lams, extra, strict=True)]
                 alive = np.concatenate([alive, alive[two]])
                 m = prob.size
+
+        def polish(g, l1, l2, l3, start, near, alive):
+            """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual)."""
+            settled = ~near
+            for _ in range(NEWTON_STEPS):
+                s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
+                fine = _all_finite(s1, s2, s3)
+                l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
+                settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
+
+            res = residual(g, l1, l2, l3)
+            slow = np.nonzero(alive & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
+            if slow.size:  # poor starts, near-double roots: more steps for those only
+                gs = [v[slow] for v in g]
+                s_l = [l1[slow], l2[slow], l3[slow]]
+                r_s = res[slow]
+                # the back-substitution of the fallback factor λ_k is ill-conditioned where its
+                # denominator vanishes: restart from the other two start values and the better
+                # root λ_k of eq. 12 for its pair with λ1, if that is better
+                b = [v[slow] for v in start]
+                b[FB] = s_l[FB]
+                b[FB], r_b = _better_fallback(gs, b, r_s)
+                better = r_b < r_s
+                s_l = [np.where(better, new, old) for new, old in zip(b, s_l, strict=True)]
+                r_s = np.where(better, r_b, r_s)
+                near_s, set_s = near[slow], settled[slow]
+                act = np.arange(slow.size)  # the active set shrinks as candidates converge
+                for _ in range(EXTRA_NEWTON_STEPS):
+                    act = act[~((r_s[act] <= CONVERGED_TOLERANCE) & set_s[act])]
+                    if act.size == 0:
+                        break
+                    ga = [v[act] for v in gs]
+                    la = [v[act] for v in s_l]
+                    s1, s2, s3 = k.newton_step(*ga, *la)
+                    fine = _all_finite(s1, s2, s3)
+                    la = [np.where(fine, v - dv, v) for v, dv in zip(la, (s1, s2, s3), strict=True)]
+                    for v, nv in zip(s_l, la, strict=True):
+                        v[act] = nv
+                    set_s[act] = ~near_s[act] | _negligible((s1, s2, s3), la)
+                    r_s[act] = residual(ga, *la)
+                l1[slow], l2[slow], l3[slow] = s_l
+                res[slow] = r_s
+            return l1, l2, l3, res
+
+        def physical(l1, l2, l3, res, alive):
+            """Converged, finite, positive, and no object point (nearly) at the centre."""
+            alive = alive & (res <= RESIDUAL_TOLERANCE)
+            alive &= _all_finite(l1, l2, l3) & (l1 > 0) & (l2 > 0) & (l3 > 0)
+            # an object point (nearly) at the projection centre is not imaged: not a solution
+            return alive & (
+                np.minimum(np.minimum(l1, l2), l3)
+                > MIN_SCALE_RATIO * np.maximum(np.maximum(l1, l2), l3)
+            )
+
         l1, l2, l3 = lams
-        start = (l1, l2, l3)
         # near a double root (twin roots, and the second candidates of the fallback) a small
         # residual hides a large error, the residual being quadratic in it there: such
         # candidates are converged only once the Newton step is negligible as well
         near = (slot >= 4) | twin[prob, slot % 4]  # (slot + 4: a fallback's second root)
-        settled = ~near
-        for _ in range(NEWTON_STEPS):
-            s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
-            fine = _all_finite(s1, s2, s3)
-            l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
-            settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
-
-        res = residual(g, l1, l2, l3)
-        slow = np.nonzero(alive & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
-        if slow.size:  # poor starts, near-double roots: more steps for those only
-            gs = [v[slow] for v in g]
-            s_l = [l1[slow], l2[slow], l3[slow]]
-            r_s = res[slow]
-            # the back-substitution of the fallback factor λ_k is ill-conditioned where its
-            # denominator vanishes: restart from the other two start values and the better
-            # root λ_k of eq. 12 for its pair with λ1, if that is better
-            b = [v[slow] for v in start]
-            b[FB] = s_l[FB]
-            b[FB], r_b = _better_fallback(gs, b, r_s)
-            better = r_b < r_s
-            s_l = [np.where(better, new, old) for new, old in zip(b, s_l, strict=True)]
-            r_s = np.where(better, r_b, r_s)
-            near_s, set_s = near[slow], settled[slow]
-            act = np.arange(slow.size)  # the active set shrinks as candidates converge
-            for _ in range(EXTRA_NEWTON_STEPS):
-                act = act[~((r_s[act] <= CONVERGED_TOLERANCE) & set_s[act])]
-                if act.size == 0:
-                    break
-                ga = [v[act] for v in gs]
-                la = [v[act] for v in s_l]
-                s1, s2, s3 = k.newton_step(*ga, *la)
-                fine = _all_finite(s1, s2, s3)
-                la = [np.where(fine, v - dv, v) for v, dv in zip(la, (s1, s2, s3), strict=True)]
-                for v, nv in zip(s_l, la, strict=True):
-                    v[act] = nv
-                set_s[act] = ~near_s[act] | _negligible((s1, s2, s3), la)
-                r_s[act] = residual(ga, *la)
-            l1[slow], l2[slow], l3[slow] = s_l
-            res[slow] = r_s
-        conv = res <= RESIDUAL_TOLERANCE
-        alive &= conv
-        alive &= _all_finite(l1, l2, l3) & (l1 > 0) & (l2 > 0) & (l3 > 0)
-        # an object point (nearly) at the projection centre is not imaged: not a solution
-        alive &= np.minimum(np.minimum(l1, l2), l3) > MIN_SCALE_RATIO * np.maximum(
-            np.maximum(l1, l2), l3
-        )
+        l1, l2, l3, res = polish(g, l1, l2, l3, (l1, l2, l3), near, alive)
+        alive = physical(l1, l2, l3, res, alive)
+        # two solutions close to one double root (their λ differ by ~√ε of the root) can both
+        # be missed by Newton from the twin starts, which then reach one of them twice: from a
+        # converged near candidate also start at the second root along J's null direction
+        # (see _second_root), slot + 8; duplicates are removed at the end
+        mir = np.nonzero(alive & near)[0]
+        if mir.size:
+            gm = [v[mir] for v in g]
+            lm, ok_m = _second_root(gm, [l1[mir], l2[mir], l3[mir]])
+            m1, m2, m3, res_m = polish(gm, *lm, tuple(lm), np.ones(mir.size, bool), ok_m)
+            ok_m = physical(m1, m2, m3, res_m, ok_m)
+            prob, slot = np.concatenate([prob, prob[mir]]), np.concatenate([slot, slot[mir] + 8])
+            l1, l2, l3 = (np.concatenate(pair) for pair in ((l1, m1), (l2, m2), (l3, m3)))
+            alive = np.concatenate([alive, ok_m])
         # only the surviving candidates go on to the rotation
         keep = np.nonzero(alive)[0]
         prob, slot, l1, l2, l3 = prob[keep], slot[keep], l1[keep], l2[keep], l3[keep]

@@ -629,6 +629,62 @@ static int rp3p_finite(const double *v, int n)
     return z == 0.0;
 }
 
+/* Start for a second solution of eq. 12 near the solution lam (see _second_root in
+ * resection/p3p.py): F(lam + t n) = t J n + t^2 Q(n) with Q the quadratic part (F at d = 0),
+ * J from the residual kernel, n and u the null directions of J (largest cross product of two
+ * rows / columns), t = -u.Jn / u.Q(n). Returns 0 where there is none. */
+static int rp3p_second_root(const double gd[9], const double lam[3], double out[3])
+{
+    double in[12], q0[12], base[3], f[3], qv[3], jac[3][3], n[3], u[3], jn = 0.0, qn = 0.0, t;
+    double h = fabs(lam[0]) + fabs(lam[1]) + fabs(lam[2]);
+    int i, c, pass;
+    for (i = 0; i < 9; ++i) in[i] = q0[i] = gd[i];
+    q0[6] = q0[7] = q0[8] = 0.0; /* d = 0: the quadratic part */
+    for (i = 0; i < 3; ++i) in[9 + i] = lam[i];
+    scale_residual(in, base);
+    for (c = 0; c < 3; ++c) {
+        for (i = 0; i < 3; ++i) {
+            in[9 + i] = lam[i] + (i == c ? h : 0.0);
+            q0[9 + i] = i == c ? h : 0.0;
+        }
+        scale_residual(in, f);
+        scale_residual(q0, qv);
+        for (i = 0; i < 3; ++i) jac[i][c] = (f[i] - base[i] - qv[i]) / h;
+    }
+    for (pass = 0; pass < 2; ++pass) { /* pass 0: rows -> n; pass 1: columns -> u */
+        double best = -1.0, *v = pass == 0 ? n : u;
+        int a;
+        for (a = 0; a < 3; ++a) {
+            const int b = (a + 1) % 3;
+            double r[2][3], x[3], size;
+            for (i = 0; i < 3; ++i) {
+                r[0][i] = pass == 0 ? jac[a][i] : jac[i][a];
+                r[1][i] = pass == 0 ? jac[b][i] : jac[i][b];
+            }
+            x[0] = r[0][1] * r[1][2] - r[0][2] * r[1][1];
+            x[1] = r[0][2] * r[1][0] - r[0][0] * r[1][2];
+            x[2] = r[0][0] * r[1][1] - r[0][1] * r[1][0];
+            size = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+            if (size > best) {
+                best = size;
+                for (i = 0; i < 3; ++i) v[i] = x[i];
+            }
+        }
+        if (!(best > 0)) return 0;
+        for (i = 0; i < 3; ++i) v[i] /= best;
+    }
+    for (i = 0; i < 3; ++i) q0[9 + i] = n[i];
+    scale_residual(q0, qv);
+    for (i = 0; i < 3; ++i) {
+        jn += u[i] * (jac[i][0] * n[0] + jac[i][1] * n[1] + jac[i][2] * n[2]);
+        qn += u[i] * qv[i];
+    }
+    t = -jn / qn;
+    if (!isfinite(t) || t == 0) return 0;
+    for (i = 0; i < 3; ++i) out[i] = lam[i] + t * n[i];
+    return rp3p_finite(out, 3);
+}
+
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
                   double rotation[4][3][3], double centre[4][3])
 {
@@ -642,6 +698,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
     double img[3][2], obj[3][3], centroid[3] = {0.0, 0.0, 0.0};
     double data[16], gd[9], w[3], e[5], roots[4], objframe[3][3], sol_size2[4];
     double sol_lam[4][3], extra[4][3];
+    int second[4] = {0, 0, 0, 0}; /* extra[i] is a second-root start (see below) */
     double spread = 0.0, big = 0.0, inv, inv_z, scale, z = camera_constant;
     int i, j, c, nroots, nextra = 0, count = 0, twin[4], have_frame = 0;
     static const int pairs[3][2] = {{0, 1}, {1, 2}, {2, 0}};
@@ -651,7 +708,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
         if (!isfinite(image[i][0]) || !isfinite(image[i][1])) return 0;
         for (c = 0; c < 3; ++c) {
             if (!isfinite(object[i][c])) return 0;
-            centroid[c] += object[i][c] / 3.0; /* (divided: see the centroid in p3p.py) */
+            centroid[c] += object[i][c] * (1.0 / 3.0);
         }
     }
     /* normalisation: image vectors (x/z, y/z, -1); objects centred, unit RMS radius */
@@ -801,6 +858,12 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
                                               : (lam[1] > lam[2] ? lam[1] : lam[2]);
             if (!(lo > RP3P_MIN_SCALE_RATIO * hi)) continue;
         }
+        /* two solutions close to one double root can both be missed by Newton from the twin
+         * starts: from a converged near candidate also start at the second root along the
+         * null direction of J (duplicates are dropped below) */
+        if (near && !(j >= nroots && second[j - nroots]) && nextra < 4 &&
+            rp3p_second_root(gd, lam, extra[nextra]))
+            second[nextra++] = 1;
 
         /* rotation: Cayley parameters, with the 180-degree remedy (see resection/p3p.py) */
         cond = rp3p_cayley(data, lam, 0, dsum, s);
