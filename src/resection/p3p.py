@@ -547,11 +547,17 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     factor = scale[p] / z[p]
     lam_norm = np.stack([l1[alive], l2[alive], l3[alive]], axis=-1)  # normalised: no overflow
     lam_out = lam_norm * factor[:, None]
-    slots = SLOTS
-    lam_slots = np.zeros((n, slots, 3))
+    lam_slots = np.zeros((n, SLOTS, 3))
     lam_slots[p, sl] = lam_norm
-    valid = np.zeros((n, slots), dtype=bool)
-    valid[p, sl] = True
+    valid_all = np.zeros((n, SLOTS), dtype=bool)
+    valid_all[p, sl] = True
+    # the occupied slots of each problem first, in slot order (stable): the pairwise stages
+    # below then cost (most occupied)², not SLOTS²
+    order = np.argsort(~valid_all, axis=1, kind="stable")
+    slots = max(int(valid_all.sum(axis=1).max(initial=0)), 1)
+    order = order[:, :slots]
+    rows = np.arange(n)[:, None]
+    lam_slots, valid = lam_slots[rows, order], valid_all[rows, order]
     multi = np.nonzero(valid.sum(axis=1) >= 2)[0]  # only there can duplicates occur
     if multi.size:
         ls, vm = lam_slots[multi], valid[multi]
@@ -568,7 +574,11 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     before = (key[:, None, :] < key[:, :, None]) | (
         (key[:, None, :] == key[:, :, None]) & (idx[None, :] < idx[:, None])
     )
-    rank = before.sum(axis=-1)  # (n, slots): position of slot i among the problem's solutions
+    # back to slot numbering: rank (position among the problem's solutions) and validity
+    rank = np.zeros((n, SLOTS), dtype=np.int64)
+    rank[rows, order] = before.sum(axis=-1)
+    valid_all[rows, order] = valid
+    valid = valid_all
     keep = valid[p, sl] & (rank[p, sl] < 4)  # P3P has at most four solutions
     p, rk = p[keep], rank[p[keep], sl[keep]]
     sel = np.nonzero(alive)[0][keep]
