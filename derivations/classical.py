@@ -408,11 +408,12 @@ def timings(trials: int, seed: int = 3, repeat: int = 3) -> dict[str, float]:
 def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, float]:
     """Arithmetic operations (sympy.count_ops after CSE) of the generated kernels.
 
-    ``P3P, one triple``: scale_system + eliminant once, then per real root (up to four, all
-    four counted) back_substitution + one scale_residual + one newton_step +
-    normal_equations + cayley_parameters + pose — the quartic root finder and the validity
-    checks are hand-written and not counted, and the solver takes further Newton steps where
-    a root's residual demands it, so this is a lower bound.
+    ``P3P, one triple``: scale_system + eliminant + object_dual_basis once, then per real
+    root (up to four, all four counted) back_substitution + one scale_residual + one
+    newton_step + alignment + mean_centre (the C solver's kernels) — the quartic root finder,
+    the orthonormalisation and the validity checks are hand-written and not counted, and the
+    solver takes further Newton steps where a root's residual demands it, so this is a lower
+    bound.
 
     ``direct (n points)``: ``triples`` P3P solves plus the reprojection of up to
     4·``triples`` candidates at n points (≈ 20 ops per point, estimated).
@@ -432,12 +433,11 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
             "back_substitution",
             "scale_residual",
             "newton_step",
-            "normal_equations",
-            "cayley_parameters",
-            "pose",
+            "alignment",
+            "mean_centre",
         )
     )
-    one = k["scale_system"] + k["eliminant"] + 4 * per_root
+    one = k["scale_system"] + k["eliminant"] + k["object_dual_basis"] + 4 * per_root
     direct = triples * one + 4 * triples * n * 20
     per_iteration = n * (cc.kernel().op_count + 108) + 144
     return {

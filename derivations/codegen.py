@@ -5,8 +5,9 @@ common-subexpression elimination (``sympy.cse``, temporaries ``_tmpN``) and prin
 
 * ``src/resection/_generated/kernels.py`` — numpy, each input an array with a leading batch
   dimension (any shape that broadcasts), so one call evaluates a stage for N problems;
-* ``src/resection/_generated/c/resection_p3p.{h,c}`` — C99, the same kernels as ``static``
-  functions plus the driver ``resection_p3p`` (no allocation, no globals).
+* ``src/resection/_generated/c/resection_p3p.{h,c}`` — C99, the same kernels (those the C
+  driver calls) as ``static`` functions plus the driver ``resection_p3p`` (no allocation, no
+  globals).
 
 The stages (kernels), each citing where its expressions come from:
 
@@ -21,24 +22,37 @@ The stages (kernels), each citing where its expressions come from:
 ``scale_residual``         the residual of eq. 12 (convergence and validity)
 ``fallback_scale``         λ2 from λ1 by eq. 12 for (1, 2), where u(v) is singular
 ``newton_step``            J⁻¹F on eq. 12, J its λ-Jacobian (sympy ``jacobian``, adjugate)
+``object_dual_basis``      B⁻¹ for B = [D1 D2 D1×D2] of two object sides of eq. 7
+                           (``alignment.dual_basis``), once per problem
+``alignment``              R = Σ_k m_k d_kᵀ from eq. 6 for known λ (``alignment.rotation``)
+``mean_centre``            X0 = X̄ − R p̄, eq. 16 averaged (``alignment.centre``)
 ``normal_equations``       N = AᵀA, n = Aᵀl of eqs. 13–15 from
                            ``rotation_parameters.observation_equations`` (checked equal to
-                           ``normal_matrix()``/``normal_vector()``)
+                           ``normal_matrix()``/``normal_vector()``) — numpy only
 ``cayley_parameters``      (a, b, c) = N⁻¹ n by the adjugate, and κ = 27 det N / (tr N)³
+                           — numpy only
 ``pose``                   R(a, b, c) (``cayley.rotation_matrix``, eqs. 2–3) and eq. 16 per
                            point (checked equal to ``projection_centre.centre_from_point``)
+                           — numpy only
 =========================  =================================================================
 
-Why the normal equations and not a better-conditioned solve: on exact data the nine equations
-of eq. 13 are consistent, so the normal equations lose nothing to the residual; their condition
-number is κ(A)², and κ(A) is bounded once the 180° remedy (``resection.p3p``) keeps the rotation
-angle ≤ 120°, where the singular values of I + R stay within [1, 2] (geometry aside). Measured:
-median rotation error 8.7·10⁻¹⁶ on 10⁶ PoseLib-protocol problems, below PoseLib's 1.08·10⁻¹⁵
-(README, benchmark).
+The rotation route: the solver (C, and numpy by default) takes R from eq. 6 by aligning two
+sides of the object triangle with those of the camera-frame triangle λ_i v_i
+(:mod:`derivations.alignment`), not from the paper's eqs. 13–15. Measured in the C solver
+(PoseLib protocol, 20,000 problems, same machine and harness): the Cayley route with its
+half-turn re-solve and backward-error gate cost about 100 ns of the solver's 445 ns; the
+alignment with its orthogonality test costs a 3×3 product per solution, has no singularity at
+180° (so no re-solve), and its median rotation error is lower (5.6·10⁻¹⁶ against 8.6·10⁻¹⁶,
+after one Newton–Schulz step makes R orthogonal to rounding). The Cayley route stays
+generated (numpy only, ``resection.p3p.ROTATION = "cayley"``) and tested against the
+alignment; on exact data its normal equations lose nothing to the residual, their condition
+number is κ(A)², and κ(A) is bounded once the 180° remedy keeps the rotation angle ≤ 120°.
 
-The generic numerics (quartic roots, the Newton loop on eq. 12, the 180° remedy, validity
-checks) are hand-written: in ``src/resection/p3p.py`` and ``quartic.py`` for numpy, and in the
-C template :data:`C_DRIVER` below for C (emitted verbatim into ``resection_p3p.c``).
+The generic numerics (quartic roots, the Newton loop on eq. 12, the orthogonality test and the
+triad fallback, the 180° remedy of the Cayley route, validity checks) are hand-written: in
+``src/resection/p3p.py`` and ``quartic.py`` for numpy, and in the C template :data:`C_DRIVER`
+below for C (emitted verbatim into ``resection_p3p.c``). Kernels marked numpy only
+(``Kernel.in_c`` false) are not emitted into C.
 
 Output is byte-identical on every run: fixed kernel order, fixed input order, sympy's canonical
 CSE order, no timestamps. ``generate(update=False)`` only compares.
@@ -56,6 +70,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.pycode import PythonCodePrinter
 
+from derivations import alignment
 from derivations import symbols as s
 from derivations.cayley import rotation_matrix as cayley_rotation_matrix
 from derivations.exact import is_zero
@@ -375,6 +390,8 @@ class Kernel:
     equations: str
     inputs: tuple[sp.Symbol, ...]
     outputs: tuple[tuple[str, sp.Expr], ...]
+    #: Emitted into the C export too (False: numpy only, e.g. the Cayley route of eqs. 13-15)
+    in_c: bool = True
 
     @property
     def input_names(self) -> list[str]:
@@ -407,6 +424,9 @@ def kernels() -> tuple[Kernel, ...]:
     system, step = newton_step()
     n, m = normal_equations()
     rot = cayley_rotation_matrix()
+    if not (alignment.dual_basis_check() and alignment.model_check()):
+        raise RuntimeError("derivations.alignment does not reproduce the model of eq. 1")
+    dual, align_r = alignment.dual_basis(), alignment.rotation()
     data = tuple(_data_inputs())
     gd = tuple(GRAM_INPUTS)
     lam = tuple(LAMBDAS)
@@ -462,12 +482,34 @@ def kernels() -> tuple[Kernel, ...]:
             tuple((f"dlam{i}", e) for i, e in zip(I3, step, strict=True)),
         ),
         Kernel(
+            "object_dual_basis",
+            "rows q_k of B^-1, B = [D1 D2 D1xD2] of the object sides D1 = X12, D2 = X31",
+            "eq. 6 aligned (derivations.alignment.dual_basis), once per problem",
+            tuple(v for p in alignment.SIDES for v in (s.Xd[p], s.Yd[p], s.Zd[p])),
+            tuple((f"q{r_ + 1}{c_ + 1}", dual[r_, c_]) for r_ in range(3) for c_ in range(3)),
+        ),
+        Kernel(
+            "alignment",
+            "R = sum_k q_k d_k^T row-major, d1 = p1 - p2, d2 = p3 - p1, d3 = d1 x d2",
+            "eq. 6 aligned (derivations.alignment.rotation)",
+            (*alignment.DUAL[0], *alignment.DUAL[1], *alignment.DUAL[2], *lam, *data[:7]),
+            tuple((f"r{m_ + 1}{n_ + 1}", align_r[m_, n_]) for m_ in range(3) for n_ in range(3)),
+        ),
+        Kernel(
+            "mean_centre",
+            "X0 = mean(X) - R mean(lambda_i v_i) for a rotation R (row-major)",
+            "eq. 16 averaged over the points (derivations.alignment.centre)",
+            (*alignment.ROT, *alignment.MEAN, *lam, *data[:7]),
+            tuple(zip(("X0", "Y0", "Z0"), alignment.centre(), strict=True)),
+        ),
+        Kernel(
             "normal_equations",
             "normal matrix N = A^T A and vector m = A^T l of eqs. 13-15",
             "eqs. 13-15 (derivations.rotation_parameters.observation_equations)",
             (*data, *lam),
             tuple((f"n{k}", n[int(k[0]) - 1, int(k[1]) - 1]) for k in NM)
             + tuple((f"m{k}", m[int(k) - 1]) for k in NV),
+            in_c=False,
         ),
         Kernel(
             "cayley_parameters",
@@ -475,6 +517,7 @@ def kernels() -> tuple[Kernel, ...]:
             "normal equations of eq. 13 (generic 3x3 solve)",
             (*NM.values(), *NV.values()),
             tuple(zip(("a", "b", "c", "det"), cayley_solve(), strict=True)),
+            in_c=False,
         ),
         Kernel(
             "pose",
@@ -488,6 +531,7 @@ def kernels() -> tuple[Kernel, ...]:
                 for i in I3
                 for name, e in zip(("X0", "Y0", "Z0"), projection_centre(i), strict=True)
             ),
+            in_c=False,
         ),
     )
 
@@ -540,12 +584,13 @@ class _CPrinter(_PowPrinter, C99CodePrinter):
         return f"{float(expr)!r}"
 
 
-def _header_lines(comment: str) -> list[str]:
+def _header_lines(comment: str, c: bool = False) -> list[str]:
+    cayley = "" if c else " 13-15 (normal equations, the numpy-only Cayley route),"
     return [
         f"{comment} GENERATED by `python -m derivations` ({GENERATOR}), sympy {sp.__version__}.",
         f"{comment} DO NOT EDIT: change the derivation or the generator and regenerate.",
-        f"{comment} Sources: eqs. 1-3 (model), 6-7 (differences), 12 (scale factors),",
-        f"{comment} 13-15 (normal equations), 16 (projection centre) of Zavoti's paper.",
+        f"{comment} Sources: eqs. 1-3 (model), 6-7 (differences; eq. 6 aligned for the rotation),",
+        f"{comment} 12 (scale factors),{cayley} 16 (projection centre) of Zavoti's paper.",
     ]
 
 
@@ -631,10 +676,10 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 
 def c_header() -> str:
     lines = ["/*"]
-    lines += [" *" + line[1:] for line in _header_lines("*")]
+    lines += [" *" + line[1:] for line in _header_lines("*", c=True)]
     lines.append(" *")
     lines.append(" * Kernels (static in resection_p3p.c), sympy.count_ops after CSE:")
-    for k in kernels():
+    for k in (k for k in kernels() if k.in_c):
         lines.append(f" *   {k.name:<20s} {k.op_count:5d} ops   {k.equations}")
     lines.append(" */")
     lines.append("#ifndef RESECTION_P3P_H")
@@ -679,7 +724,7 @@ def _c_kernel(k: Kernel) -> list[str]:
 
 def c_source() -> str:
     lines = ["/*"]
-    lines += [" *" + line[1:] for line in _header_lines("*")]
+    lines += [" *" + line[1:] for line in _header_lines("*", c=True)]
     lines.append(" *")
     lines.append(" * Kernels: generated from sympy expressions (CSE, _tmpN temporaries).")
     lines.append(" * Driver (after the kernels): hand-written C numerics from the template")
@@ -691,6 +736,8 @@ def c_source() -> str:
     lines.append("#include <stddef.h>")
     lines.append("")
     for k in kernels():
+        if not k.in_c:
+            continue
         lines += _c_kernel(k)
         lines.append("")
     lines.append("/* 0-based index of the scale factor with the fallback of fallback_scale */")
@@ -708,20 +755,15 @@ C_DRIVER = r"""
 #define RP3P_EXTRA_NEWTON_STEPS 20
 #define RP3P_CONVERGED_TOLERANCE 1e-13
 #define RP3P_RESIDUAL_TOLERANCE 1e-8
-#define RP3P_BACKWARD_TOLERANCE 1e-12
+#define RP3P_ACCEPT_STEP_TOLERANCE 1e-9
+#define RP3P_ORTHOGONALITY_TOLERANCE 1e-12
 #define RP3P_BACKWARD_LIMIT 1e-10
 #define RP3P_MIN_SCALE_RATIO 1e-7
 #define RP3P_TWIN 1e-4
 #define RP3P_DUPLICATE_TOLERANCE 1e-9
-#define RP3P_CAYLEY_LIMIT 3.0
-#define RP3P_KAPPA_LIMIT 1e-6
-#define RP3P_VANISHING 1e-6
 #define RP3P_NEAR_REAL 1e-2
 #define RP3P_CUBIC_NEWTON_STEPS 1
 #define RP3P_STEP_TOLERANCE 1e-14
-
-static const double rp3p_signs[4][3] = {
-    {1.0, 1.0, 1.0}, {1.0, -1.0, -1.0}, {-1.0, 1.0, -1.0}, {-1.0, -1.0, 1.0}};
 
 /* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, one Newton step). */
 static double rp3p_cubic_largest_root(double b, double c, double d)
@@ -767,7 +809,7 @@ static int rp3p_quartic_roots(const double e[5], double roots[4])
     /* Ferrari loses the ordinary roots when one root is huge (e[0] ~ 0): then solve the
      * reversed polynomial, whose roots are 1/u, and invert */
     flip = fabs(e[4]) > fabs(e[0]);
-    for (i = 0; i < 5; ++i) k[i] = flip ? e[4 - i] : e[i];
+    for (i = 0; i < 5; ++i) k[i] = e[i + flip * (4 - 2 * i)]; /* (no branch on flip) */
     if (!(k[0] != 0)) return 0;
     inv = 1.0 / k[0];
     b = k[1] * inv;
@@ -802,33 +844,6 @@ static int rp3p_quartic_roots(const double e[5], double roots[4])
     if (flip)
         for (i = 0; i < n; ++i) roots[i] = 1.0 / roots[i];
     return n;
-}
-
-/* (a, b, c) in the object frame Q_k X: normal equations of eq. 13 with flipped differences.
- * Returns kappa = 27 det N / tr(N)^3, the conditioning indicator of N, and 0 where N itself
- * vanishes relative to the data scale dsum = d12 + d23 + d31 (see resection/p3p.py). */
-static double rp3p_cayley(const double data[16], const double lam[3], int k, double dsum,
-                          double s[3])
-{
-    double in[19], nm[9], out[4], tr;
-    int i;
-    const double *sg = rp3p_signs[k];
-    for (i = 0; i < 7; ++i) in[i] = data[i];
-    for (i = 7; i < 16; i += 3) {
-        in[i] = data[i] * sg[0];
-        in[i + 1] = data[i + 1] * sg[1];
-        in[i + 2] = data[i + 2] * sg[2];
-    }
-    in[16] = lam[0];
-    in[17] = lam[1];
-    in[18] = lam[2];
-    normal_equations(in, nm);
-    cayley_parameters(nm, out);
-    s[0] = out[0];
-    s[1] = out[1];
-    s[2] = out[2];
-    tr = nm[0] + nm[3] + nm[5];
-    return tr > RP3P_VANISHING * dsum ? 27.0 * out[3] / (tr * tr * tr) : 0.0;
 }
 
 /* Largest relative residual |F_ij| / d_ij of eq. 12 at in = (g, d, lambda); w = 1 / d. */
@@ -906,6 +921,18 @@ static void rp3p_frame(double p[3][3], double e[3][3])
     e[2][2] = e[0][0] * e[1][1] - e[0][1] * e[1][0];
 }
 
+/* The per-point centres X0_i = X_i - lambda_i R v_i of eq. 16 for a rotation R (row-major). */
+static void rp3p_centres(double obj[3][3], const double data[16], const double lam[3],
+                         const double r[9], double cen[9])
+{
+    int i, row;
+    for (i = 0; i < 3; ++i)
+        for (row = 0; row < 3; ++row)
+            cen[3 * i + row] = obj[i][row] - lam[i] * (r[3 * row] * data[2 * i] +
+                                                       r[3 * row + 1] * data[2 * i + 1] -
+                                                       r[3 * row + 2]);
+}
+
 /* R and the per-point centres for known lambda from eq. 6 (X_i - X_j = R (lambda_i v_i -
  * lambda_j v_j)): R maps the frame of the camera-frame triangle onto that of the object
  * triangle (see _triad in resection/p3p.py). */
@@ -924,10 +951,28 @@ static void rp3p_triad(double obj[3][3], double big[3][3], const double data[16]
         for (col = 0; col < 3; ++col)
             r[3 * row + col] = big[0][row] * small[0][col] + big[1][row] * small[1][col] +
                                big[2][row] * small[2][col];
+    rp3p_centres(obj, data, lam, r, cen);
+}
+
+/* Orthogonality defect sum_{i<=j} |E_ij| of a row-major R, E = R R^T - I (NaN for a
+ * non-finite R; a sum, not a max: no data-dependent branches), and one Newton-Schulz step
+ * towards the nearest rotation, R <- R - E R / 2 (the defect becomes O(E^2), rounding; the
+ * step moves R by O(E)). */
+static double rp3p_orthonormalise(double r[9])
+{
+    double e[3][3], out[9];
+    int i, c, k;
     for (i = 0; i < 3; ++i)
-        for (row = 0; row < 3; ++row)
-            cen[3 * i + row] = obj[i][row] - (r[3 * row] * p[i][0] + r[3 * row + 1] * p[i][1] +
-                                              r[3 * row + 2] * p[i][2]);
+        for (c = i; c < 3; ++c)
+            e[i][c] = e[c][i] = r[3 * i] * r[3 * c] + r[3 * i + 1] * r[3 * c + 1] +
+                                r[3 * i + 2] * r[3 * c + 2] - (i == c ? 1.0 : 0.0);
+    for (i = 0; i < 3; ++i)
+        for (k = 0; k < 3; ++k)
+            out[3 * i + k] = r[3 * i + k] - 0.5 * (e[i][0] * r[k] + e[i][1] * r[3 + k] +
+                                                   e[i][2] * r[6 + k]);
+    for (i = 0; i < 9; ++i) r[i] = out[i];
+    return fabs(e[0][0]) + fabs(e[1][1]) + fabs(e[2][2]) + fabs(e[0][1]) + fabs(e[0][2]) +
+           fabs(e[1][2]);
 }
 
 /* All n values finite: v * 0 is 0 for a finite v and NaN otherwise (branch-free). */
@@ -1007,35 +1052,27 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 {
     double img[3][2], obj[3][3], centroid[3] = {0.0, 0.0, 0.0};
     double data[16], gd[9], w[3], e[5], roots[4], objframe[3][3], sol_size2[4];
-    double sol_lam[4][3], extra[4][3];
+    double sol_lam[4][3], extra[4][3], ain[19], cin[22];
     int second[4] = {0, 0, 0, 0}; /* extra[i] is a second-root start (see below) */
-    double spread = 0.0, big = 0.0, inv, inv_z, scale, z = camera_constant;
+    double big = 0.0, inv, inv_z, scale, z = camera_constant;
     int i, j, c, nroots, nextra = 0, count = 0, twin[4], have_frame = 0;
     static const int pairs[3][2] = {{0, 1}, {1, 2}, {2, 0}};
 
     if (!(z > 0) || !isfinite(z)) return 0;
-    for (i = 0; i < 3; ++i) {
-        if (!isfinite(image[i][0]) || !isfinite(image[i][1])) return 0;
-        for (c = 0; c < 3; ++c) {
-            if (!isfinite(object[i][c])) return 0;
-            centroid[c] += object[i][c] * (1.0 / 3.0);
-        }
-    }
-    /* normalisation: image vectors (x/z, y/z, -1); objects centred, unit RMS radius */
-    /* RMS radius of pre-scaled values (squares of 1e200 overflow, of 1e-200 underflow) */
     for (i = 0; i < 3; ++i)
-        for (c = 0; c < 3; ++c)
-            if (fabs(object[i][c] - centroid[c]) > big) big = fabs(object[i][c] - centroid[c]);
+        if (!rp3p_finite(image[i], 2) || !rp3p_finite(object[i], 3)) return 0;
+    for (i = 0; i < 3; ++i)
+        for (c = 0; c < 3; ++c) centroid[c] += object[i][c] * (1.0 / 3.0);
+    /* normalisation: image vectors (x/z, y/z, -1); objects centred, largest offset 1 (no
+     * squares: none overflow at 1e200 or underflow at 1e-200) */
+    for (i = 0; i < 3; ++i)
+        for (c = 0; c < 3; ++c) {
+            const double a = fabs(object[i][c] - centroid[c]);
+            big = a > big ? a : big;
+        }
     if (!(big > 0) || !isfinite(big)) return 0;
-    inv = 1.0 / big; /* (one division; the products below are exact scalings up to rounding) */
-    for (i = 0; i < 3; ++i)
-        for (c = 0; c < 3; ++c) {
-            const double w = (object[i][c] - centroid[c]) * inv;
-            spread += w * w;
-        }
-    spread = sqrt(spread * (1.0 / 3.0));
-    scale = big * spread;
-    inv = 1.0 / scale;
+    scale = big;
+    inv = 1.0 / scale; /* (one division; the products below are exact scalings up to rounding) */
     inv_z = 1.0 / z;
     for (i = 0; i < 3; ++i) {
         img[i][0] = image[i][0] * inv_z;
@@ -1065,11 +1102,22 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             if (i != j && fabs(roots[i] - roots[j]) <= RP3P_TWIN * fabs(roots[j])) twin[j] = 1;
     }
 
+    { /* the object side of the alignment (see below), once per problem: B^-1 of the sides
+       * D1 = X12, D2 = X31 and the mean object point; then lambda is filled in per candidate */
+        double sides[6];
+        for (c = 0; c < 3; ++c) {
+            sides[c] = data[7 + c];
+            sides[3 + c] = data[13 + c];
+            cin[9 + c] = (obj[0][c] + obj[1][c] + obj[2][c]) * (1.0 / 3.0);
+        }
+        object_dual_basis(sides, ain);
+        for (i = 0; i < 7; ++i) ain[12 + i] = cin[15 + i] = data[i];
+    }
+
     for (j = 0; j < nroots + nextra; ++j) {
-        double in[12], lam[3], start[3], step[3], s[3], r[9], cin[22], pout[18], cen[9], mean[3];
-        double dev, range[3];
-        double lam_out[3], size2, cond, res, dsum = gd[6] + gd[7] + gd[8];
-        int it, conv = 0, which = 0, pos, dup = 0, near, settled;
+        double in[12], lam[3], start[3], step[3], r[9], mean[3];
+        double lam_out[3], size2, res;
+        int it, conv = 0, accepted = 0, pos, dup = 0, near, settled;
         for (i = 0; i < 9; ++i) in[i] = gd[i];
         if (j >= nroots) { /* a second candidate from the fallback (see below) */
             for (i = 0; i < 3; ++i) lam[i] = extra[j - nroots][i];
@@ -1152,13 +1200,22 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             if (near)
                 settled = fabs(step[0]) + fabs(step[1]) + fabs(step[2]) <=
                           RP3P_STEP_TOLERANCE * (fabs(lam[0]) + fabs(lam[1]) + fabs(lam[2]));
+            else if (it == RP3P_NEWTON_STEPS - 1 &&
+                     fabs(step[0]) + fabs(step[1]) + fabs(step[2]) <=
+                         RP3P_ACCEPT_STEP_TOLERANCE *
+                             (fabs(lam[0]) + fabs(lam[1]) + fabs(lam[2]))) {
+                /* away from a double root Newton converges quadratically: after a step this
+                 * small the error is of the order of its square, below rounding */
+                accepted = 1;
+                break;
+            }
             res = -1.0;
         }
         in[9] = lam[0];
         in[10] = lam[1];
         in[11] = lam[2];
-        if (res < 0) res = rp3p_residual(in, w);
-        conv = res <= RP3P_RESIDUAL_TOLERANCE;
+        if (res < 0 && !accepted) res = rp3p_residual(in, w);
+        conv = accepted || res <= RP3P_RESIDUAL_TOLERANCE;
         if (!conv || !rp3p_finite(lam, 3) || !(lam[0] > 0) || !(lam[1] > 0) || !(lam[2] > 0))
             continue;
         { /* an object point (nearly) at the projection centre is not imaged */
@@ -1175,67 +1232,31 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             rp3p_second_root(gd, lam, extra[nextra]))
             second[nextra++] = 1;
 
-        /* rotation: Cayley parameters, with the 180-degree remedy (see resection/p3p.py) */
-        cond = rp3p_cayley(data, lam, 0, dsum, s);
-        if (!(cond >= RP3P_KAPPA_LIMIT) || !rp3p_finite(s, 3)) {
-            /* (nearly) singular normal matrix: try every Q_k, keep the best conditioned */
-            double best = -1.0, sk[3];
-            int kk;
-            for (kk = 1; kk <= 3; ++kk) {
-                const double kap = rp3p_cayley(data, lam, kk, dsum, sk);
-                if (kap > best && rp3p_finite(sk, 3)) {
-                    best = kap;
-                    which = kk;
-                    s[0] = sk[0];
-                    s[1] = sk[1];
-                    s[2] = sk[2];
-                }
-            }
-        } else if (!(s[0] * s[0] + s[1] * s[1] + s[2] * s[2] <= RP3P_CAYLEY_LIMIT)) {
-            const double aa = fabs(s[0]), bb = fabs(s[1]), cc = fabs(s[2]);
-            which = (aa >= bb && aa >= cc) ? 1 : (bb >= cc ? 2 : 3);
-            rp3p_cayley(data, lam, which, dsum, s);
-        }
-        if (!rp3p_finite(s, 3)) continue;
-        /* R' and the per-point centres (eq. 16) in the frame Q X; undone: R = Q R', X0 = Q X0' */
-        cin[0] = s[0];
-        cin[1] = s[1];
-        cin[2] = s[2];
-        cin[3] = lam[0];
-        cin[4] = lam[1];
-        cin[5] = lam[2];
-        for (i = 0; i < 3; ++i)
-            for (c = 0; c < 3; ++c) cin[6 + 3 * i + c] = obj[i][c] * rp3p_signs[which][c];
-        for (i = 0; i < 6; ++i) cin[15 + i] = data[i];
-        cin[21] = 1.0;
-        pose(cin, pout);
-        for (i = 0; i < 3; ++i)
-            for (c = 0; c < 3; ++c) {
-                r[3 * i + c] = pout[3 * i + c] * rp3p_signs[which][i];
-                cen[3 * i + c] = pout[9 + 3 * i + c] * rp3p_signs[which][c];
-            }
-        for (i = 0; i < 3; ++i) /* |lambda_i v_i|^2 */
-            range[i] = lam[i] * lam[i] *
-                       (data[2 * i] * data[2 * i] + data[2 * i + 1] * data[2 * i + 1] + 1.0);
-        dev = rp3p_backward(cen, range, mean);
-        if (!(dev <= RP3P_BACKWARD_TOLERANCE * RP3P_BACKWARD_TOLERANCE)) {
-            /* ill-conditioned eq. 13 (e.g. near-collinear points): the triad of eq. 6 */
-            double rt[9], cent[9], meant[3], devt;
+        /* rotation and centre by aligning the triangles of eq. 6 (derivations.alignment) */
+        for (i = 0; i < 3; ++i) ain[9 + i] = cin[12 + i] = lam[i];
+        alignment(ain, r);
+        if (rp3p_orthonormalise(r) <= RP3P_ORTHOGONALITY_TOLERANCE) {
+            for (i = 0; i < 9; ++i) cin[i] = r[i];
+            mean_centre(cin, mean);
+        } else {
+            /* R maps the two sides exactly, so a non-orthogonal R means lambda that eq. 12
+             * fixes poorly or a near-degenerate object triangle (B^-1 large); one step does
+             * not make such an R a rotation, and its centres agree whether it is one or not:
+             * the triad of eq. 6 instead (orthogonal by construction), kept only if it
+             * reprojects (backward error, see rp3p_backward) */
+            double cen[9], range[3];
             if (!have_frame) { /* the object side of the triad, once per problem */
                 rp3p_frame(obj, objframe);
                 have_frame = 1;
             }
-            rp3p_triad(obj, objframe, data, lam, rt, cent);
-            devt = rp3p_backward(cent, range, meant);
-            if (devt < dev) {
-                dev = devt;
-                for (i = 0; i < 9; ++i) r[i] = rt[i];
-                for (c = 0; c < 3; ++c) mean[c] = meant[c];
-            }
+            for (i = 0; i < 3; ++i) /* |lambda_i v_i|^2 */
+                range[i] = lam[i] * lam[i] *
+                           (data[2 * i] * data[2 * i] + data[2 * i + 1] * data[2 * i + 1] + 1.0);
+            rp3p_triad(obj, objframe, data, lam, r, cen);
+            if (!(rp3p_backward(cen, range, mean) <= RP3P_BACKWARD_LIMIT * RP3P_BACKWARD_LIMIT))
+                continue;
         }
-        if (!(dev <= RP3P_BACKWARD_LIMIT * RP3P_BACKWARD_LIMIT) || !rp3p_finite(r, 9) ||
-            !rp3p_finite(mean, 3))
-            continue;
+        if (!rp3p_finite(r, 9) || !rp3p_finite(mean, 3)) continue;
 
         /* undo the normalisation; drop duplicates; insert by increasing lambda_1 */
         for (i = 0; i < 3; ++i) lam_out[i] = lam[i]; /* normalised: no overflow below */

@@ -36,3 +36,26 @@ def dewitt_m(omega: float, phi: float, kappa: float) -> np.ndarray:
             [sp, -so * cp, co * cp],
         ]
     )
+
+
+#: Inputs (z = 1) on which a returned pose did not reproject (5.8e-8 and 1.2e-8 rad before
+#: 4f25235): found by the survey behind tests/test_properties.py (near-collinear object points,
+#: 1e-6 off the line; a 1e-3 rad half-angle field of view). Every solution of a P3P problem
+#: reprojects exactly; a backward-stable solver reproduces that whatever the conditioning.
+BACKWARD_CASES = {
+    "near_collinear": (
+        [[-1.572632008228459, -2.653431677618897], [-4.260120181110161, 2.7592199527352816],
+         [-2.739155986888634, -0.30406999715894667]],
+        [[2.330283830242265, -3.3106493849961405, -3.4097174962436365],
+         [6.310827979046921, 6.874242041436963, -2.701566509892882],
+         [3.9224945871738774, 0.7633104303566632, -3.1264649696049833]],
+    ),
+    "narrow_fov": (
+        [[-0.00028070815895425586, -0.00035173252745762814],
+         [-0.0004539076823786136, -0.0009063814047925492],
+         [0.0009423982941825053, -0.0008870702439104785]],
+        [[-0.036693865786547514, 0.06988913541562274, -2.2875598855417385],
+         [-0.019276926563358027, 0.03566990740364865, -1.1891720598121835],
+         [-0.025447202475895478, 0.051575846904061036, -1.7178666358377253]],
+    ),
+}  # fmt: skip

@@ -109,13 +109,11 @@ def test_driver_constants_equal_the_numpy_backend() -> None:
     from resection._generated import kernels
 
     defines = dict(re.findall(r"^#define RP3P_(\w+) (\S+)$", c_export.SOURCE.read_text(), re.M))
-    expected = {name: getattr(p3p_module, name) for name in (
-        "NEWTON_STEPS", "EXTRA_NEWTON_STEPS", "CONVERGED_TOLERANCE", "RESIDUAL_TOLERANCE",
-        "BACKWARD_TOLERANCE", "BACKWARD_LIMIT", "MIN_SCALE_RATIO", "TWIN",
-        "DUPLICATE_TOLERANCE", "CAYLEY_LIMIT", "KAPPA_LIMIT", "VANISHING", "STEP_TOLERANCE",
-    )}  # fmt: skip
-    expected |= {"NEAR_REAL": quartic.NEAR_REAL, "CUBIC_NEWTON_STEPS": quartic.CUBIC_NEWTON_STEPS}
-    expected["FALLBACK_INDEX"] = kernels.FALLBACK_INDEX
-    assert set(expected) <= set(defines)
-    for name, value in expected.items():
-        assert float(defines[name]) == float(value), name
+    assert len(defines) >= 12  # every tolerance of the driver, found by the pattern
+    for name, value in defines.items():  # each C constant has its numpy twin, equal
+        owner = kernels if name == "FALLBACK_INDEX" else quartic
+        owner = owner if hasattr(owner, name) else p3p_module
+        assert hasattr(owner, name), f"RP3P_{name} has no numpy counterpart"
+        assert float(value) == float(getattr(owner, name)), name
+    # the C driver has the alignment route only: the numpy default must be the same
+    assert p3p_module.ROTATION == "alignment"

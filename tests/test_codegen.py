@@ -51,8 +51,10 @@ def test_headers_name_generator_equations_and_sympy() -> None:
         if path.name != "classical.py":  # the collinearity kernel of issue 8 cites eq. 1
             assert "12 (scale factors)" in head, path
     header = codegen.c_header()
-    for kern in codegen.kernels():
-        assert f"{kern.name:<20s} {kern.op_count:5d} ops" in header
+    for kern in codegen.kernels():  # the C header lists exactly the kernels emitted into C
+        listed = f"{kern.name:<20s} {kern.op_count:5d} ops" in header
+        assert listed == kern.in_c, kern.name
+        assert (f"static void {kern.name}(" in codegen.c_source()) == kern.in_c, kern.name
     # the C API is exactly the one in the brief
     assert (
         "int resection_p3p(const double image[3][2], const double object[3][3], "

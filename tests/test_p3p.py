@@ -138,10 +138,11 @@ def test_rotation_accurate_near_half_turn(delta: float) -> None:
 
 def test_remedy_matters_near_half_turn(monkeypatch: pytest.MonkeyPatch) -> None:
     prob = half_turn_problem(1e-6, 0)
-    # the module's switches act on the numpy backend
+    # the module's switches act on the numpy backend; the remedy belongs to the Cayley route
+    module = sys.modules["resection.p3p"]
+    monkeypatch.setattr(module, "ROTATION", "cayley")
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")
     with_remedy = _found(prob, res)[1][0]
-    module = sys.modules["resection.p3p"]
     monkeypatch.setattr(module, "HALF_TURN_REMEDY", False)
     monkeypatch.setattr(module, "BACKWARD_TOLERANCE", np.inf)  # no triad rescue either
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")

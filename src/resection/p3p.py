@@ -4,42 +4,55 @@ Model (eq. 1): object point X_i = X0 + λ_i R (x_i − x0, y_i − y0, −z)ᵀ 
 image-space vectors to object space. The formulas come from :mod:`resection._generated.kernels`
 (generated from the derivation); this module holds the generic numerics around them:
 
-1. normalisation — image vectors divided by z, object points centred and scaled to unit RMS
-   radius (eq. 12 is homogeneous, and the whole problem similarity-invariant, so this changes
-   only the conditioning); undone exactly at the end;
+1. normalisation — image vectors divided by z, object points centred and scaled to unit
+   largest offset (eq. 12 is homogeneous, and the whole problem similarity-invariant, so this
+   changes only the conditioning); undone exactly at the end;
 2. eq. 12 → Grunert's eliminant, a quartic in v = λ3/λ1 → its real roots
    (:mod:`resection.quartic`; near-real complex pairs kept as candidates) → back-substitution
    for λ1, λ2, λ3 (λ2 from eq. 12 for (1, 2) where Grunert's u(v) is singular);
-3. polishing: :data:`NEWTON_STEPS` Newton step on eq. 12 (generated Jacobian), more where
-   the residual is still above :data:`CONVERGED_TOLERANCE`; candidates whose residual stays
-   above :data:`RESIDUAL_TOLERANCE` are rejected;
-4. rotation: the normal equations of eq. 13 solved for the Cayley parameters (a, b, c),
-   R = (I − S)⁻¹(I + S). **180° remedy**: (a, b, c) = tan(θ/2)·n is ill-conditioned as the
-   rotation angle θ → 180° (the normal matrix becomes singular along the axis). For each of
-   the four sign matrices Q ∈ {I, diag(1,−1,−1), diag(−1,1,−1), diag(−1,−1,1)} the object
-   frame X ↦ Q X is an exact change of coordinates with rotation Q R. Since Σ_k Q_k = 0,
-   Σ_k trace(Q_k R) = 0, so some Q_k R has trace ≥ 0, i.e. angle ≤ 120° and
-   |(a, b, c)| ≤ tan 60° = √3. From the first solve (Q = I): trace(Q_k R) = −1 + 4 s_k²/(1+|s|²)
-   for the Cayley vector s, so when |s|² > 3 the object frame is re-solved with Q_k,
-   k = argmax |s_k|. Where the first normal matrix is (nearly) singular — κ = 27 det N/(tr N)³
-   below :data:`KAPPA_LIMIT`, or a non-finite solve; at an exact half turn s itself is then
-   meaningless — all three Q_k are solved and the best-conditioned is kept. R = Q_k R' and
-   X0 = Q_k X0' are undone exactly (sign flips);
-5. projection centre: eq. 1 solved for X0 at each point (eq. 16), the three estimates
-   averaged. Their disagreement is the backward error: the angle at which the pose
+3. polishing: :data:`NEWTON_STEPS` Newton step on eq. 12 (generated Jacobian); away from a
+   double root a last step below :data:`ACCEPT_STEP_TOLERANCE` means converged (quadratic
+   convergence), otherwise more steps while the residual is above
+   :data:`CONVERGED_TOLERANCE`; candidates whose residual stays above
+   :data:`RESIDUAL_TOLERANCE` are rejected;
+4. rotation (:data:`ROTATION` = "alignment", the route of the C solver too): eq. 6,
+   X_i − X_j = R(λ_i v_i − λ_j v_j), for two sides and their cross product gives R A = B,
+   A = [d1 d2 d1×d2] on the camera side, B = [D1 D2 D1×D2] on the object side, hence
+   R = Σ_k m_k d_kᵀ with m_k the rows of B⁻¹ (:mod:`derivations.alignment`; B⁻¹ once per
+   problem, one 3×3 product per solution, no singularity at 180°). One Newton–Schulz step
+   R ← R − (R Rᵀ − I) R / 2 makes it orthogonal to rounding; its defect before that step is
+   the validity test: R maps the two sides exactly, so a defect above
+   :data:`ORTHOGONALITY_TOLERANCE` means λ that eq. 12 fixes poorly or a near-degenerate
+   object triangle (B⁻¹ large) — then the triad of step 6 is used instead;
+5. projection centre: eq. 16 averaged over the three points, X0 = X̄ − R p̄ (generated
+   ``mean_centre``); on the Cayley route eq. 1 is solved for X0 at each point and the three
+   estimates averaged. Their disagreement is the backward error: the angle at which the pose
    reprojects point i is at most |X0_i − X0| / |λ_i v_i| (:func:`_backward`);
-6. **backward-stable rotation** where eq. 13 is ill-conditioned: the normal matrix of eq. 13
-   squares the conditioning of the rotation problem, and near-collinear object points (where
-   the rotation about their line rests on a tiny lever arm) leave R ~1e-5 off the rotation
-   of the same λ. For known λ eq. 6 alone fixes R: X_i − X_j = R(λ_i v_i − λ_j v_j) says the
-   object triangle and the camera-frame triangle λ_i v_i are congruent, and R maps an
-   orthonormal frame of one onto the same frame of the other (:func:`_triad`; side 12, the
-   height of point 3 over it, their cross product). Only where the backward error of step 5
-   exceeds :data:`BACKWARD_TOLERANCE` is the triad tried, and kept if its backward error is
-   smaller; so the paper's route stays the primary path wherever it is well conditioned.
-   A candidate whose backward error stays above :data:`BACKWARD_LIMIT` is rejected —
-   never a silently bad pose (near-degenerate slivers: side lengths satisfying eq. 12 to
-   rounding fix the height of a sliver triangle only to √ε, so such λ can be rejected);
+6. **backward-stable rotation** where the primary route is ill-conditioned: for known λ eq. 6
+   alone fixes R: X_i − X_j = R(λ_i v_i − λ_j v_j) says the object triangle and the
+   camera-frame triangle λ_i v_i are congruent, and R maps an orthonormal frame of one onto
+   the same frame of the other (:func:`_triad`; side 12, the height of point 3 over it,
+   their cross product; orthogonal by construction). A candidate whose backward error stays
+   above :data:`BACKWARD_LIMIT` is rejected — never a silently bad pose (near-degenerate
+   slivers: side lengths satisfying eq. 12 to rounding fix the height of a sliver triangle
+   only to √ε, so such λ can be rejected);
+
+The paper's route (``ROTATION = "cayley"``, numpy backend only; notebook 06 compares the two):
+the normal equations of eq. 13 solved for the Cayley parameters (a, b, c),
+R = (I − S)⁻¹(I + S). **180° remedy**: (a, b, c) = tan(θ/2)·n is ill-conditioned as the
+rotation angle θ → 180° (the normal matrix becomes singular along the axis). For each of
+the four sign matrices Q ∈ {I, diag(1,−1,−1), diag(−1,1,−1), diag(−1,−1,1)} the object
+frame X ↦ Q X is an exact change of coordinates with rotation Q R. Since Σ_k Q_k = 0,
+Σ_k trace(Q_k R) = 0, so some Q_k R has trace ≥ 0, i.e. angle ≤ 120° and
+|(a, b, c)| ≤ tan 60° = √3. From the first solve (Q = I): trace(Q_k R) = −1 + 4 s_k²/(1+|s|²)
+for the Cayley vector s, so when |s|² > 3 the object frame is re-solved with Q_k,
+k = argmax |s_k|. Where the first normal matrix is (nearly) singular — κ = 27 det N/(tr N)³
+below :data:`KAPPA_LIMIT`, or a non-finite solve; at an exact half turn s itself is then
+meaningless — all three Q_k are solved and the best-conditioned is kept. R = Q_k R' and
+X0 = Q_k X0' are undone exactly (sign flips). The normal matrix squares the conditioning of
+the rotation problem, so where the backward error exceeds :data:`BACKWARD_TOLERANCE` the
+triad of step 6 is tried and kept if its backward error is smaller.
+
 7. condition (:func:`p3p` only): ``Pose.condition`` = 1/σ_min(J), J the 6×6 Jacobian of the
    six image tangents (x/z, y/z) with respect to a rotation increment (rad) and the centre
    increment in units of the mean range, at the solution (:func:`condition`, from the
@@ -89,8 +102,18 @@ CONVERGED_TOLERANCE = 1e-13
 STEP_TOLERANCE = 1e-14
 #: A candidate is a solution only if its relative residual of eq. 12 is below this.
 RESIDUAL_TOLERANCE = 1e-8
-#: Backward error (rad, see :func:`_backward`) above which the rotation of eq. 13 is
-#: replaced by the triad of eq. 6 (:func:`_triad`) where that agrees better.
+#: Away from a double root, a candidate whose last mandatory Newton step is below this
+#: relative to λ (1-norms) is converged without a residual test: Newton converges
+#: quadratically there, so the error after the step is of the order of its square.
+ACCEPT_STEP_TOLERANCE = 1e-9
+#: Rotation route: "alignment" (eq. 6 aligned, :mod:`derivations.alignment`; the C solver's
+#: route) or "cayley" (the paper's eqs. 13–15 with the 180° remedy; numpy backend only).
+ROTATION = "alignment"
+#: An aligned R whose orthogonality defect Σ_{i≤j} |(R Rᵀ − I)_ij| exceeds this is replaced by the
+#: triad of eq. 6 (:func:`_triad`), kept only if its backward error is below BACKWARD_LIMIT.
+ORTHOGONALITY_TOLERANCE = 1e-12
+#: Cayley route: backward error (rad, see :func:`_backward`) above which the rotation of
+#: eq. 13 is replaced by the triad of eq. 6 (:func:`_triad`) where that agrees better.
 BACKWARD_TOLERANCE = 1e-12
 #: A candidate whose backward error stays above this (rad) is rejected: every returned pose
 #: reprojects onto the input (the rest is the input's own rounding at large offsets).
@@ -102,9 +125,9 @@ MIN_SCALE_RATIO = 1e-7
 TWIN = 1e-4
 #: Rays closer than this angle (rad, 16 ulps) are numerically parallel: p3p rejects them.
 PARALLEL = 16 * np.finfo(float).eps
-#: |(a, b, c)|² above which the object frame is re-solved (rotation angle > 120°).
+#: Cayley route: |(a, b, c)|² above which the object frame is re-solved (angle > 120°).
 CAYLEY_LIMIT = 3.0
-#: Switch for the 180° remedy (off only to demonstrate what it fixes).
+#: Cayley route: switch for the 180° remedy (off only to demonstrate what it fixes).
 HALF_TURN_REMEDY = True
 #: κ = 27 det N / (tr N)³ of the normal matrix below which all three Q_k frames are tried and
 #: the best-conditioned one is kept.
@@ -254,10 +277,12 @@ def _second_root(gs: list[Array], lams: list[Array]) -> tuple[list[Array], Array
     return [np.where(ok, v, 1.0) for v in start], ok
 
 
-def _negligible(step: tuple[Array, ...], lams: tuple[Array, ...] | list[Array]) -> Array:
-    """Newton steps below :data:`STEP_TOLERANCE` relative to λ (1-norms, as in C)."""
+def _negligible(
+    step: tuple[Array, ...], lams: tuple[Array, ...] | list[Array], tol: float = STEP_TOLERANCE
+) -> Array:
+    """Newton steps below ``tol`` relative to λ (1-norms, as in C)."""
     size = np.abs(lams[0]) + np.abs(lams[1]) + np.abs(lams[2])
-    return np.abs(step[0]) + np.abs(step[1]) + np.abs(step[2]) <= STEP_TOLERANCE * size
+    return np.abs(step[0]) + np.abs(step[1]) + np.abs(step[2]) <= tol * size
 
 
 def _backward(cen: list[Array], ranges: list[Array]) -> tuple[list[Array], Array]:
@@ -269,6 +294,27 @@ def _backward(cen: list[Array], ranges: list[Array]) -> tuple[list[Array], Array
         d = [cen[3 * i + c] - mean[c] for c in range(3)]
         err = np.maximum(err, np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / ranges[i])
     return mean, err
+
+
+def _orthonormalise(r: list[Array]) -> tuple[list[Array], Array]:
+    """One Newton–Schulz step towards the nearest rotation, R ← R − E R / 2 with
+    E = R Rᵀ − I (the defect becomes O(E²), i.e. rounding), and the defect
+    Σ_{i≤j} |E_ij| of the R given (NaN where R is not finite). R row-major as 9 arrays, as in C."""
+    e = [[None] * 3 for _ in range(3)]
+    for i in range(3):
+        for c in range(i, 3):
+            g = r[3 * i] * r[3 * c] + r[3 * i + 1] * r[3 * c + 1] + r[3 * i + 2] * r[3 * c + 2]
+            e[i][c] = e[c][i] = g - (1.0 if i == c else 0.0)
+    out = [
+        r[3 * i + c] - 0.5 * (e[i][0] * r[c] + e[i][1] * r[3 + c] + e[i][2] * r[6 + c])
+        for i in range(3)
+        for c in range(3)
+    ]
+    defect = (
+        np.abs(e[0][0]) + np.abs(e[1][1]) + np.abs(e[2][2])
+        + np.abs(e[0][1]) + np.abs(e[0][2]) + np.abs(e[1][2])
+    )  # fmt: skip
+    return out, defect
 
 
 def _unit(v: list[Array]) -> list[Array]:
@@ -309,12 +355,17 @@ def _triad(obj: Array, im: list[Array], lam: tuple[Array, Array, Array]):
         for row in range(3)
         for col in range(3)
     ]
-    cen = [
-        x[i][row] - (r[3 * row] * p[i][0] + r[3 * row + 1] * p[i][1] + r[3 * row + 2] * p[i][2])
+    return r, _centres(obj, im, lam, r)
+
+
+def _centres(obj: Array, im: list[Array], lam: tuple[Array, ...], r: list[Array]) -> list[Array]:
+    """Per-point centres X0_i = X_i − λ_i R v_i of eq. 16 (9 arrays, as in C)."""
+    return [
+        obj[:, i, row]
+        - lam[i] * (r[3 * row] * im[2 * i] + r[3 * row + 1] * im[2 * i + 1] - r[3 * row + 2])
         for i in range(3)
         for row in range(3)
     ]
-    return r, cen
 
 
 def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
@@ -328,18 +379,14 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
         # each third first, as in C: no overflow at 1e308
         centroid = (objects * (1.0 / 3.0)).sum(axis=1)
         centred = objects - centroid[:, None]
-        # RMS radius computed on pre-scaled values (squares of 1e200 overflow, 1e-200 underflow)
-        big = np.abs(centred).max(axis=(1, 2))
-        ok_problem = (big > 0) & np.isfinite(big)
-        big = np.where(ok_problem, big, 1.0)
-        obj = centred / big[:, None, None]
-        spread = np.sqrt(np.mean(np.sum(obj * obj, axis=-1), axis=1))
-        spread = np.where(spread > 0, spread, 1.0)  # (all-NaN rows are rejected by the caller)
-        obj /= spread[:, None, None]
-        scale = big * spread
-    # per-candidate columns are gathered once from these (component arrays, no stacking)
-    im_cols = [img[:, i, c] for i in range(3) for c in range(2)]
-    diff_cols = [obj[:, i, c] - obj[:, j, c] for i, j in PAIRS for c in range(3)]  # eq. 7
+        # unit largest offset (no squares: none overflow at 1e200 or underflow at 1e-200)
+        scale = np.abs(centred).max(axis=(1, 2))
+        ok_problem = (scale > 0) & np.isfinite(scale)
+        scale = np.where(ok_problem, scale, 1.0)
+        obj = centred * (1.0 / scale)[:, None, None]  # one reciprocal, as in C
+        # per-candidate columns are gathered once from these (component arrays, no stacking)
+        im_cols = [img[:, i, c] for i in range(3) for c in range(2)]
+        diff_cols = [obj[:, i, c] - obj[:, j, c] for i, j in PAIRS for c in range(3)]  # eq. 7
     one = np.ones(n)
 
     with np.errstate(all="ignore"):
@@ -394,16 +441,19 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
                 m = prob.size
 
         def polish(g, l1, l2, l3, start, near, alive):
-            """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual)."""
+            """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual; 0 if accepted)."""
             settled = ~near
             for _ in range(NEWTON_STEPS):
                 s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
                 fine = _all_finite(s1, s2, s3)
                 l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
                 settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
+            # away from a double root a negligible last step means converged (quadratic
+            # convergence; see ACCEPT_STEP_TOLERANCE): no residual test, as in C
+            accepted = ~near & _negligible((s1, s2, s3), (l1, l2, l3), ACCEPT_STEP_TOLERANCE)
 
             res = residual(g, l1, l2, l3)
-            slow = np.nonzero(alive & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
+            slow = np.nonzero(alive & ~accepted & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
             if slow.size:  # poor starts, near-double roots: more steps for those only
                 gs = [v[slow] for v in g]
                 s_l = [l1[slow], l2[slow], l3[slow]]
@@ -434,7 +484,7 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
                     r_s[act] = residual(ga, *la)
                 l1[slow], l2[slow], l3[slow] = s_l
                 res[slow] = r_s
-            return l1, l2, l3, res
+            return l1, l2, l3, np.where(accepted, 0.0, res)
 
         def physical(l1, l2, l3, res, alive):
             """Converged, finite, positive, and no object point (nearly) at the centre."""
@@ -476,70 +526,105 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
         dc = [v[prob] for v in diff_cols]
         onem = np.ones(m)
 
-        dsum = (gd[6] + gd[7] + gd[8])[prob]  # data scale of N (sum of squared distances)
+        if ROTATION == "alignment":
+            # R and X0 by aligning the triangles of eq. 6 (derivations.alignment): B⁻¹ of the
+            # object sides D1 = X12, D2 = X31 and the mean object point once per problem
+            dual = k.object_dual_basis(*diff_cols[0:3], *diff_cols[6:9])
+            omean = [
+                (obj[:, 0, c_] + obj[:, 1, c_] + obj[:, 2, c_]) * (1.0 / 3.0) for c_ in range(3)
+            ]
+            r = list(k.alignment(*(v[prob] for v in dual), l1, l2, l3, *im, onem))
+            r, defect = _orthonormalise(r)
+            mean = list(k.mean_centre(*r, *(v[prob] for v in omean), l1, l2, l3, *im, onem))
+            # R maps the two sides exactly, so a non-orthogonal R means λ that eq. 12 fixes
+            # poorly or a near-degenerate object triangle; one step does not make such an R a
+            # rotation, and its centres agree whether it is one or not: the triad of eq. 6
+            # instead (orthogonal by construction), kept only if it reprojects (_backward)
+            fix = np.nonzero(~(defect <= ORTHOGONALITY_TOLERANCE))[0]
+            if fix.size:
+                o_f, im_f = obj[prob[fix]], [v[fix] for v in im]
+                lam_f = (l1[fix], l2[fix], l3[fix])
+                ranges = [
+                    lam_f[i] * np.sqrt(im_f[2 * i] ** 2 + im_f[2 * i + 1] ** 2 + 1.0)
+                    for i in range(3)
+                ]
+                r_t, cen_t = _triad(o_f, im_f, lam_f)
+                mean_t, dev_t = _backward(cen_t, ranges)
+                for old, new in zip(r + mean, r_t + mean_t, strict=True):
+                    old[fix] = new
+                alive[fix] &= dev_t <= BACKWARD_LIMIT
+        else:  # the paper's route, eqs. 13–15, with the 180° remedy
+            dsum = (gd[6] + gd[7] + gd[8])[prob]  # data scale of N (sum of squared distances)
 
-        def cayley(q1, q2, q3, rows=None):
-            sel = (lambda v: v) if rows is None else (lambda v: v[rows])
-            flipped = [sel(d) * q for d, q in zip(dc, (q1, q2, q3) * 3, strict=True)]
-            lam = (sel(l1), sel(l2), sel(l3))
-            nm = k.normal_equations(*map(sel, im), sel(onem), *flipped, *lam)
-            a_, b_, c_, det = k.cayley_parameters(*nm)
-            # conditioning: κ = 27 det N / (tr N)³ ∈ [0, 1], and 0 where N itself vanishes
-            # relative to the data scale (then κ is rounding noise)
-            tr = nm[0] + nm[3] + nm[5]
-            kappa = np.where(tr > VANISHING * sel(dsum), 27.0 * det / (tr * tr * tr), 0.0)
-            return a_, b_, c_, kappa
+            def cayley(q1, q2, q3, rows=None):
+                sel = (lambda v: v) if rows is None else (lambda v: v[rows])
+                flipped = [sel(d) * q for d, q in zip(dc, (q1, q2, q3) * 3, strict=True)]
+                lam = (sel(l1), sel(l2), sel(l3))
+                nm = k.normal_equations(*map(sel, im), sel(onem), *flipped, *lam)
+                a_, b_, c_, det = k.cayley_parameters(*nm)
+                # conditioning: κ = 27 det N / (tr N)³ ∈ [0, 1], and 0 where N itself vanishes
+                # relative to the data scale (then κ is rounding noise)
+                tr = nm[0] + nm[3] + nm[5]
+                kappa = np.where(tr > VANISHING * sel(dsum), 27.0 * det / (tr * tr * tr), 0.0)
+                return a_, b_, c_, kappa
 
-        a, b, c, kappa = cayley(1.0, 1.0, 1.0)  # first solve in the given object frame
-        lost = (~(kappa >= KAPPA_LIMIT) | ~_all_finite(a, b, c)) & HALF_TURN_REMEDY
-        redo = ~(a * a + b * b + c * c <= CAYLEY_LIMIT) & ~lost & HALF_TURN_REMEDY
-        aa, bb, cc = np.abs(a), np.abs(b), np.abs(c)
-        which = np.where(redo, np.where((aa >= bb) & (aa >= cc), 1, np.where(bb >= cc, 2, 3)), 0)
-        if np.any(redo):  # 180° remedy: re-solve those in the frame Q_k X
-            ri = np.nonzero(redo)[0]
-            q = SIGNS[which[ri]]
-            ar, br, cr, _ = cayley(q[:, 0], q[:, 1], q[:, 2], rows=ri)
-            a, b, c = a.copy(), b.copy(), c.copy()
-            a[ri], b[ri], c[ri] = ar, br, cr
-        if np.any(lost):  # (nearly) singular normal matrix: every Q_k, best-conditioned wins
-            li = np.nonzero(lost)[0]
-            best = np.full(li.size, -1.0)
-            al, bl, cl, wl = a[li], b[li], c[li], which[li]
-            for kk in (1, 2, 3):
-                ak, bk, ck, kap = cayley(*SIGNS[kk], rows=li)
-                better = (kap > best) & _all_finite(ak, bk, ck)
-                best = np.where(better, kap, best)
-                al, bl, cl = (np.where(better, n_, o_) for n_, o_ in ((ak, al), (bk, bl), (ck, cl)))
-                wl = np.where(better, kk, wl)
-            a, b, c, which = a.copy(), b.copy(), c.copy(), which.copy()
-            a[li], b[li], c[li], which[li] = al, bl, cl, wl
-        fin = _all_finite(a, b, c)
-        alive &= fin
-        a, b, c = (np.where(fin, v, 0.0) for v in (a, b, c))
-        q = SIGNS[which]
-        # R' and the per-point centres in the frame Q X (eq. 16), then undone: R = Q R', X0 = Q X0'
-        pts = [obj[prob, i, c_] * q[:, c_] for i in range(3) for c_ in range(3)]
-        po = k.pose(a, b, c, l1, l2, l3, *pts, *im, onem)
-        r = [po[3 * row + col] * q[:, row] for row in range(3) for col in range(3)]
-        cen = [po[9 + 3 * i + c_] * q[:, c_] for i in range(3) for c_ in range(3)]
-        ranges = [
-            lam * np.sqrt(im[2 * i] ** 2 + im[2 * i + 1] ** 2 + 1.0)
-            for i, lam in enumerate((l1, l2, l3))
-        ]  # |λ_i v_i|
-        mean, dev = _backward(cen, ranges)
-        # backward-error check: for an exact pose the three per-point centres of eq. 16 agree
-        # to rounding; where they do not (ill-conditioned normal matrix of eq. 13, e.g.
-        # near-collinear points), R is re-derived from eq. 6 by the triad (see _triad)
-        fix = np.nonzero(~(dev <= BACKWARD_TOLERANCE) & alive)[0]
-        if fix.size:
-            r_t, cen_t = _triad(obj[prob[fix]], [v[fix] for v in im], (l1[fix], l2[fix], l3[fix]))
-            mean_t, dev_t = _backward(cen_t, [v[fix] for v in ranges])
-            better = dev_t < dev[fix]
-            rows = fix[better]
-            for old, new in zip(r + mean, r_t + mean_t, strict=True):
-                old[rows] = new[better]
-            dev[rows] = dev_t[better]
-        alive &= dev <= BACKWARD_LIMIT
+            a, b, c, kappa = cayley(1.0, 1.0, 1.0)  # first solve in the given object frame
+            lost = (~(kappa >= KAPPA_LIMIT) | ~_all_finite(a, b, c)) & HALF_TURN_REMEDY
+            redo = ~(a * a + b * b + c * c <= CAYLEY_LIMIT) & ~lost & HALF_TURN_REMEDY
+            aa, bb, cc = np.abs(a), np.abs(b), np.abs(c)
+            which = np.where(
+                redo, np.where((aa >= bb) & (aa >= cc), 1, np.where(bb >= cc, 2, 3)), 0
+            )
+            if np.any(redo):  # 180° remedy: re-solve those in the frame Q_k X
+                ri = np.nonzero(redo)[0]
+                q = SIGNS[which[ri]]
+                ar, br, cr, _ = cayley(q[:, 0], q[:, 1], q[:, 2], rows=ri)
+                a, b, c = a.copy(), b.copy(), c.copy()
+                a[ri], b[ri], c[ri] = ar, br, cr
+            if np.any(lost):  # (nearly) singular normal matrix: every Q_k, best-conditioned wins
+                li = np.nonzero(lost)[0]
+                best = np.full(li.size, -1.0)
+                al, bl, cl, wl = a[li], b[li], c[li], which[li]
+                for kk in (1, 2, 3):
+                    ak, bk, ck, kap = cayley(*SIGNS[kk], rows=li)
+                    better = (kap > best) & _all_finite(ak, bk, ck)
+                    best = np.where(better, kap, best)
+                    al, bl, cl = (
+                        np.where(better, n_, o_) for n_, o_ in ((ak, al), (bk, bl), (ck, cl))
+                    )
+                    wl = np.where(better, kk, wl)
+                a, b, c, which = a.copy(), b.copy(), c.copy(), which.copy()
+                a[li], b[li], c[li], which[li] = al, bl, cl, wl
+            fin = _all_finite(a, b, c)
+            alive &= fin
+            a, b, c = (np.where(fin, v, 0.0) for v in (a, b, c))
+            q = SIGNS[which]
+            # R' and the per-point centres in the frame Q X (eq. 16), then undone:
+            # R = Q R', X0 = Q X0'
+            pts = [obj[prob, i, c_] * q[:, c_] for i in range(3) for c_ in range(3)]
+            po = k.pose(a, b, c, l1, l2, l3, *pts, *im, onem)
+            r = [po[3 * row + col] * q[:, row] for row in range(3) for col in range(3)]
+            cen = [po[9 + 3 * i + c_] * q[:, c_] for i in range(3) for c_ in range(3)]
+            ranges = [
+                lam * np.sqrt(im[2 * i] ** 2 + im[2 * i + 1] ** 2 + 1.0)
+                for i, lam in enumerate((l1, l2, l3))
+            ]  # |λ_i v_i|
+            mean, dev = _backward(cen, ranges)
+            # backward-error check: for an exact pose the three per-point centres of eq. 16 agree
+            # to rounding; where they do not (ill-conditioned normal matrix of eq. 13, e.g.
+            # near-collinear points), R is re-derived from eq. 6 by the triad (see _triad)
+            fix = np.nonzero(~(dev <= BACKWARD_TOLERANCE) & alive)[0]
+            if fix.size:
+                r_t, cen_t = _triad(
+                    obj[prob[fix]], [v[fix] for v in im], (l1[fix], l2[fix], l3[fix])
+                )
+                mean_t, dev_t = _backward(cen_t, [v[fix] for v in ranges])
+                better = dev_t < dev[fix]
+                rows = fix[better]
+                for old, new in zip(r + mean, r_t + mean_t, strict=True):
+                    old[rows] = new[better]
+                dev[rows] = dev_t[better]
+            alive &= dev <= BACKWARD_LIMIT
         alive &= _all_finite(*r, *mean)
 
     # scatter: scale factors per slot, duplicates removed, then rank by λ1 (stable in slot)
@@ -642,9 +727,9 @@ def p3p_batch(
     problem (e.g. coincident object points) simply has no valid solution. ``backend``:
     "auto" (default: the compiled C solver where it is built, else numpy), "compiled" or
     "numpy" (the vectorised generated kernels; the switches of this module, such as
-    :data:`HALF_TURN_REMEDY`, act on this one only). ``threads`` > 1 (compiled backend only)
-    splits the batch into that many parts solved in parallel (the C loop releases the GIL);
-    the results are the same bit for bit.
+    :data:`ROTATION` and :data:`HALF_TURN_REMEDY`, act on this one only). ``threads`` > 1
+    (compiled backend only) splits the batch into that many parts solved in parallel (the C
+    loop releases the GIL); the results are the same bit for bit.
     """
     image = finite_array(image_points, "image_points", (None, 3, 2))
     n = image.shape[0]
