@@ -21,11 +21,15 @@ Array = NDArray[np.float64]
 NEAR_REAL = 1e-2
 #: Newton steps on the resolvent cubic after the closed form (the cubic root only has to be
 #: good enough for Ferrari's quadratics; the caller's Newton steps on eq. 12 polish the result).
-CUBIC_NEWTON_STEPS = 1
+#: None: measured in the C solver, one step cost 8–10 ns of about 305 ns per problem and changed
+#: neither the accuracy on 20,000 PoseLib-protocol problems nor the aerial misses beyond noise
+#: (58 against 61 per 10⁶).
+CUBIC_NEWTON_STEPS = 0
 
 
 def cubic_largest_root(b: Array, c: Array, d: Array) -> Array:
-    """The largest real root of x³ + b x² + c x + d (Cardano / trigonometric, then Newton)."""
+    """The largest real root of x³ + b x² + c x + d (Cardano / trigonometric, then
+    :data:`CUBIC_NEWTON_STEPS` Newton steps)."""
     # (multiplications by the constant reciprocals, as in the generated C, where a division by
     # 3 or 27 is a true division)
     p = c - b * b * (1.0 / 3.0)

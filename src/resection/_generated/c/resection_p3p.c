@@ -333,10 +333,11 @@ static void mean_centre(const double in[22], double out[3])
 #define RP3P_TWIN 1e-4
 #define RP3P_DUPLICATE_TOLERANCE 1e-9
 #define RP3P_NEAR_REAL 1e-2
-#define RP3P_CUBIC_NEWTON_STEPS 1
+#define RP3P_CUBIC_NEWTON_STEPS 0
 #define RP3P_STEP_TOLERANCE 1e-14
 
-/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, one Newton step). */
+/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, then
+ * RP3P_CUBIC_NEWTON_STEPS Newton steps). */
 static double rp3p_cubic_largest_root(double b, double c, double d)
 {
     /* (constant reciprocals: a division by 3 or 27 costs a true division in IEEE C) */
