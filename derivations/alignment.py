@@ -22,10 +22,17 @@ has no such singularity and no solve per solution; its conditioning is that of B
 triangle), the geometry's own. Eqs. 13–15 stay derived and checked
 (:mod:`derivations.rotation_parameters`) and are the numpy backend's ``ROTATION = "cayley"``.
 
-Checks (machine, exact): :func:`dual_basis_check` (B⁻¹ B = I), :func:`cross_product_check`
-(R(u × v) = (Ru) × (Rv) for the Cayley rotation of eqs. 2–3), :func:`model_check` (on the
-model of eq. 1 at random rational configurations the formulas return R(a, b, c) and X0
-exactly, in rational arithmetic).
+Proof (:func:`proof`, each step an exact sympy identity): (i) the kernel's R is (A M)ᵀ with
+M the dual basis (structural); (ii) M B = I for every B (:func:`dual_basis_check`); (iii) a
+Cayley rotation preserves cross products (:func:`cross_product_check`), so on the model of
+eq. 1 — where eq. 6 gives the first two columns of B = R A — also the third: B = R A; (iv)
+RᵀR = I for the Cayley rotation of eqs. 2–3, hence Rᵀ B = A, A M = Rᵀ B B⁻¹ = Rᵀ and the
+kernel returns R; (v) the centre is eq. 16 averaged. :func:`model_check` evaluates the whole
+chain at random rational configurations of eq. 1 (exact arithmetic) as an independent check.
+
+Note the direction: Rᵀ maps the object sides onto the camera sides exactly (Rᵀ B = A M B = A
+for any λ); R maps the camera sides onto the object sides only up to the orthogonality defect
+E = R Rᵀ − I, R d_k = (I + E) D_k. Where λ does not solve eq. 12 exactly, E is what shows it.
 """
 
 from __future__ import annotations
@@ -122,6 +129,25 @@ def cross_product_check() -> bool:
     v = sp.Matrix(sp.symbols("w1:4", real=True))
     r = cayley_rotation_matrix()
     return all(is_zero(e) for e in r * _cross(u, v) - _cross(r * u, r * v))
+
+
+def proof() -> dict[str, bool]:
+    """The steps (i)–(v) of the module docstring, each an exact identity (see there)."""
+    sides = camera_sides()
+    a = sp.Matrix.hstack(*sides)
+    r = cayley_rotation_matrix()
+    xbar = sum((s.object_point(i) for i in s.INDICES), sp.zeros(3, 1)) / 3
+    per_point = [s.object_point(i) - ROT * camera_point(i) for i in s.INDICES]  # eq. 16
+    averaged = centre().subs(dict(zip(MEAN, xbar, strict=True)))
+    return {
+        "(i) R = (A M)^T": all(is_zero(e) for e in rotation() - (a * dual_matrix()).T),
+        "(ii) M B = I": dual_basis_check(),
+        "(iii) R(u x v) = Ru x Rv": cross_product_check(),
+        "(iv) R^T R = I": all(is_zero(e) for e in r.T * r - sp.eye(3)),
+        "(v) X0 = mean of eq. 16": all(
+            is_zero(e) for e in averaged - sum(per_point, sp.zeros(3, 1)) / 3
+        ),
+    }
 
 
 def _rational(rng: random.Random) -> sp.Rational:

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 import sympy as sp
 from helpers import BACKWARD_CASES
+from test_degenerate import HALF_TURNS, _rotated_problem
 
 import resection
 from derivations import alignment
 from derivations import symbols as s
 from resection._generated import kernels as k
-from resection.bench import matched_errors, poselib_protocol
+from resection.bench import PROTOCOLS, matched_errors, poselib_protocol
 from resection.rotations import axis_angle_to_matrix
 
 
@@ -120,3 +121,84 @@ def test_orthogonality_fallback_keeps_poses_reprojecting(
     assert worst_angle() <= 1e-9
     monkeypatch.setattr(sys.modules["resection.p3p"], "ORTHOGONALITY_TOLERANCE", np.inf)
     assert worst_angle() > 1e-9
+
+
+def test_proof_holds_step_by_step() -> None:
+    steps = alignment.proof()
+    assert len(steps) == 5 and all(steps.values()), steps
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_near_camera_points_are_reproduced(backend: str) -> None:
+    """One object point 10⁻² to 10⁻⁶·⁵ as far from the camera as the others: every returned
+    pose reproduces the object points through eq. 1 (with its own λ) to 1e-12 of the object's
+    size — the bound the orthogonality test gives the aligned rotation."""
+    if backend == "compiled" and not resection.compiled.available():
+        pytest.skip(f"compiled backend not available: {resection.compiled.reason()}")
+    rng = np.random.default_rng(1)
+    count = 0
+    for _ in range(150):
+        ax = rng.normal(size=3)
+        rot = axis_angle_to_matrix(ax / np.linalg.norm(ax), rng.uniform(0, np.pi))
+        image = rng.uniform(-1, 1, (3, 2))
+        lam = np.array([10 ** -rng.uniform(2, 6.5), rng.uniform(1, 3), rng.uniform(1, 3)])
+        v = np.column_stack([image, -np.ones(3)])
+        objects = rng.normal(size=3) * 3 + lam[:, None] * v @ rot.T
+        size = np.abs(objects - objects.mean(axis=0)).max()
+        for q in resection.p3p(image, objects, 1.0, backend=backend):
+            model = q.centre + np.array(q.scales)[:, None] * (v @ q.rotation.T)
+            assert np.abs(model - objects).max() <= 1e-12 * size
+            assert np.abs(q.rotation @ q.rotation.T - np.eye(3)).max() < 1e-14
+            count += 1
+    assert count >= 150  # (every problem has its true pose at least)
+
+
+def test_accepting_on_the_step_alone_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A candidate away from a double root whose Newton step is below ACCEPT_STEP_TOLERANCE is
+    taken without a residual test; with the residual test always (tolerance 0) the solutions
+    are the same (numpy backend, both protocols)."""
+    module = sys.modules["resection.p3p"]
+    for protocol in ("poselib", "aerial"):
+        prob = PROTOCOLS[protocol](2000, np.random.default_rng(8))
+        args = (prob.image, prob.objects, prob.camera_constant)
+        fast = resection.p3p_batch(*args, backend="numpy")
+        with monkeypatch.context() as m:
+            m.setattr(module, "ACCEPT_STEP_TOLERANCE", 0.0)
+            slow = resection.p3p_batch(*args, backend="numpy")
+        assert np.array_equal(fast.valid, slow.valid)
+        assert np.abs(fast.rotation - slow.rotation).max() < 1e-9
+
+
+def test_unknown_rotation_route_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(sys.modules["resection.p3p"], "ROTATION", "cayly")
+    with pytest.raises(ValueError, match=r"^ROTATION: 'cayly' is not one of"):
+        resection.p3p_batch(np.zeros((1, 3, 2)), np.eye(3)[None], 1.0, backend="numpy")
+
+
+@pytest.mark.parametrize("axis", list(HALF_TURNS))
+def test_cayley_route_exact_half_turn(axis: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The paper's route at an exact half turn: the first normal matrix is singular, every
+    sign-matrix frame is tried, the best-conditioned is kept (numpy backend)."""
+    monkeypatch.setattr(sys.modules["resection.p3p"], "ROTATION", "cayley")
+    r = HALF_TURNS[axis]
+    image, objects, centre = _rotated_problem(r)
+    got = resection.p3p(image, objects, 1.0, backend="numpy")
+    err = min(max(np.abs(q.rotation - r).max(), np.abs(q.centre - centre).max() / 5) for q in got)
+    assert err < 1e-13, (axis, err)
+
+
+def test_cayley_route_near_collinear_needs_the_triad(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Near-collinear object points on the paper's route: with the triad rescue every pose
+    reprojects; without it (BACKWARD_TOLERANCE = ∞) the backward-error gate rejects them all."""
+    module = sys.modules["resection.p3p"]
+    monkeypatch.setattr(module, "ROTATION", "cayley")
+    image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
+    v = np.column_stack([image, -np.ones(3)])
+    poses = resection.p3p(image, objects, 1.0, backend="numpy")
+    assert poses
+    for q in poses:
+        u = (objects - q.centre) @ q.rotation
+        ang = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
+        assert ang.max() <= 1e-9
+    monkeypatch.setattr(module, "BACKWARD_TOLERANCE", np.inf)
+    assert resection.p3p(image, objects, 1.0, backend="numpy") == []

@@ -109,7 +109,13 @@ def test_driver_constants_equal_the_numpy_backend() -> None:
     from resection._generated import kernels
 
     defines = dict(re.findall(r"^#define RP3P_(\w+) (\S+)$", c_export.SOURCE.read_text(), re.M))
-    assert len(defines) >= 12  # every tolerance of the driver, found by the pattern
+    required = {  # the driver's tolerances (a literal typed inline instead would escape this)
+        "NEWTON_STEPS", "EXTRA_NEWTON_STEPS", "CONVERGED_TOLERANCE", "RESIDUAL_TOLERANCE",
+        "ACCEPT_STEP_TOLERANCE", "ORTHOGONALITY_TOLERANCE", "BACKWARD_LIMIT", "MIN_SCALE_RATIO",
+        "TWIN", "DUPLICATE_TOLERANCE", "NEAR_REAL", "CUBIC_NEWTON_STEPS", "STEP_TOLERANCE",
+        "FALLBACK_INDEX",
+    }  # fmt: skip
+    assert required <= set(defines), required - set(defines)
     for name, value in defines.items():  # each C constant has its numpy twin, equal
         owner = kernels if name == "FALLBACK_INDEX" else quartic
         owner = owner if hasattr(owner, name) else p3p_module

@@ -20,10 +20,12 @@ image-space vectors to object space. The formulas come from :mod:`resection._gen
    A = [d1 d2 d1×d2] on the camera side, B = [D1 D2 D1×D2] on the object side, hence
    R = Σ_k m_k d_kᵀ with m_k the rows of B⁻¹ (:mod:`derivations.alignment`; B⁻¹ once per
    problem, one 3×3 product per solution, no singularity at 180°). One Newton–Schulz step
-   R ← R − (R Rᵀ − I) R / 2 makes it orthogonal to rounding; its defect before that step is
-   the validity test: R maps the two sides exactly, so a defect above
-   :data:`ORTHOGONALITY_TOLERANCE` means λ that eq. 12 fixes poorly or a near-degenerate
-   object triangle (B⁻¹ large) — then the triad of step 6 is used instead;
+   R ← R − (R Rᵀ − I) R / 2 makes it orthogonal to rounding; its defect E = R Rᵀ − I before
+   that step is the validity test: Rᵀ maps the object sides onto the camera sides exactly
+   (Rᵀ B = A), so R d_k = (I + E) D_k and the pose reproduces the object points to about
+   |E| times the object's size; a defect above :data:`ORTHOGONALITY_TOLERANCE` means λ that
+   eq. 12 fixes poorly or a near-degenerate object triangle (B⁻¹ large) — then the triad of
+   step 6 is used instead;
 5. projection centre: eq. 16 averaged over the three points, X0 = X̄ − R p̄ (generated
    ``mean_centre``); on the Cayley route eq. 1 is solved for X0 at each point and the three
    estimates averaged. Their disagreement is the backward error: the angle at which the pose
@@ -109,6 +111,7 @@ ACCEPT_STEP_TOLERANCE = 1e-9
 #: Rotation route: "alignment" (eq. 6 aligned, :mod:`derivations.alignment`; the C solver's
 #: route) or "cayley" (the paper's eqs. 13–15 with the 180° remedy; numpy backend only).
 ROTATION = "alignment"
+ROTATIONS = ("alignment", "cayley")
 #: An aligned R whose orthogonality defect Σ_{i≤j} |(R Rᵀ − I)_ij| exceeds this is replaced by the
 #: triad of eq. 6 (:func:`_triad`), kept only if its backward error is below BACKWARD_LIMIT.
 ORTHOGONALITY_TOLERANCE = 1e-12
@@ -288,7 +291,7 @@ def _negligible(
 def _backward(cen: list[Array], ranges: list[Array]) -> tuple[list[Array], Array]:
     """Mean centre and backward error: max_i |X0_i − X0| / |λ_i v_i| (rad), an upper bound of
     the angle at which the pose (R, mean X0) reprojects point i (eq. 16 per point)."""
-    mean = [(cen[c] + cen[3 + c] + cen[6 + c]) / 3.0 for c in range(3)]
+    mean = [(cen[c] + cen[3 + c] + cen[6 + c]) * (1.0 / 3.0) for c in range(3)]  # (as in C)
     err = np.zeros_like(mean[0])
     for i in range(3):
         d = [cen[3 * i + c] - mean[c] for c in range(3)]
@@ -374,6 +377,8 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     image (N,3,2) reduced image coordinates, objects (N,3,3), z (N,).
     """
     n = image.shape[0]
+    if ROTATION not in ROTATIONS:
+        raise ValueError(f"ROTATION: {ROTATION!r} is not one of {ROTATIONS}")
     with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
         img = image / z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
         # each third first, as in C: no overflow at 1e308
@@ -536,10 +541,11 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
             r = list(k.alignment(*(v[prob] for v in dual), l1, l2, l3, *im, onem))
             r, defect = _orthonormalise(r)
             mean = list(k.mean_centre(*r, *(v[prob] for v in omean), l1, l2, l3, *im, onem))
-            # R maps the two sides exactly, so a non-orthogonal R means λ that eq. 12 fixes
-            # poorly or a near-degenerate object triangle; one step does not make such an R a
-            # rotation, and its centres agree whether it is one or not: the triad of eq. 6
-            # instead (orthogonal by construction), kept only if it reprojects (_backward)
+            # Rᵀ maps the object sides onto the camera sides exactly, so R d_k = (I + E) D_k:
+            # a large defect E means λ that eq. 12 fixes poorly or a near-degenerate object
+            # triangle; one step does not make such an R a rotation, and its centres agree
+            # whether it is one or not: the triad of eq. 6 instead (orthogonal by
+            # construction), kept only if it reprojects (_backward)
             fix = np.nonzero(~(defect <= ORTHOGONALITY_TOLERANCE))[0]
             if fix.size:
                 o_f, im_f = obj[prob[fix]], [v[fix] for v in im]

@@ -811,11 +811,11 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             for (i = 0; i < 9; ++i) cin[i] = r[i];
             mean_centre(cin, mean);
         } else {
-            /* R maps the two sides exactly, so a non-orthogonal R means lambda that eq. 12
-             * fixes poorly or a near-degenerate object triangle (B^-1 large); one step does
-             * not make such an R a rotation, and its centres agree whether it is one or not:
-             * the triad of eq. 6 instead (orthogonal by construction), kept only if it
-             * reprojects (backward error, see rp3p_backward) */
+            /* R^T maps the object sides onto the camera sides exactly, so R d_k = (I + E) D_k:
+             * a large defect E means lambda that eq. 12 fixes poorly or a near-degenerate
+             * object triangle (B^-1 large); one step does not make such an R a rotation, and
+             * its centres agree whether it is one or not: the triad of eq. 6 instead
+             * (orthogonal by construction), kept only if it reprojects (rp3p_backward) */
             double cen[9], range[3];
             if (!have_frame) { /* the object side of the triad, once per problem */
                 rp3p_frame(obj, objframe);
