@@ -112,7 +112,7 @@ def test_driver_constants_equal_the_numpy_backend() -> None:
     required = {  # the driver's tolerances (a literal typed inline instead would escape this)
         "NEWTON_STEPS", "EXTRA_NEWTON_STEPS", "CONVERGED_TOLERANCE", "RESIDUAL_TOLERANCE",
         "ACCEPT_STEP_TOLERANCE", "ORTHOGONALITY_TOLERANCE", "BACKWARD_LIMIT", "MIN_SCALE_RATIO",
-        "TWIN", "DUPLICATE_TOLERANCE", "NEAR_REAL", "CUBIC_NEWTON_STEPS", "STEP_TOLERANCE",
+        "TWIN", "DUPLICATE_TOLERANCE", "NEAR_REAL", "STEP_TOLERANCE",
         "FALLBACK_INDEX",
     }  # fmt: skip
     assert required <= set(defines), required - set(defines)

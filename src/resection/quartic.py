@@ -19,17 +19,16 @@ Array = NDArray[np.float64]
 
 #: A complex pair y = α ± iβ counts as a real candidate α when β ≤ NEAR_REAL · (1 + |α|).
 NEAR_REAL = 1e-2
-#: Newton steps on the resolvent cubic after the closed form (the cubic root only has to be
-#: good enough for Ferrari's quadratics; the caller's Newton steps on eq. 12 polish the result).
-#: None: measured in the C solver, one step cost 8–10 ns of about 305 ns per problem and changed
-#: neither the accuracy on 20,000 PoseLib-protocol problems nor the aerial misses beyond noise
-#: (58 against 61 per 10⁶).
-CUBIC_NEWTON_STEPS = 0
 
 
 def cubic_largest_root(b: Array, c: Array, d: Array) -> Array:
-    """The largest real root of x³ + b x² + c x + d (Cardano / trigonometric, then
-    :data:`CUBIC_NEWTON_STEPS` Newton steps)."""
+    """The largest real root of x³ + b x² + c x + d (Cardano / trigonometric).
+
+    Not polished: the root only has to be good enough for Ferrari's quadratics, and the
+    caller's Newton steps on eq. 12 polish the result. Measured in the C solver, one Newton
+    step here cost 8–10 ns of about 305 ns per problem and changed neither the accuracy on
+    20,000 PoseLib-protocol problems nor the aerial misses beyond noise (58 against 61 per 10⁶).
+    """
     # (multiplications by the constant reciprocals, as in the generated C, where a division by
     # 3 or 27 is a true division)
     p = c - b * b * (1.0 / 3.0)
@@ -43,14 +42,7 @@ def cubic_largest_root(b: Array, c: Array, d: Array) -> Array:
         rho = np.sqrt(np.maximum(p * (-1.0 / 3.0), 0.0))
         cosarg = np.clip(np.where(rho > 0, -0.5 * q / (rho * rho * rho), 0.0), -1.0, 1.0)
         three = 2.0 * rho * np.cos(np.arccos(cosarg) * (1.0 / 3.0))
-    x = np.where(disc > 0, one, three) - b * (1.0 / 3.0)
-    for _ in range(CUBIC_NEWTON_STEPS):
-        f = ((x + b) * x + c) * x + d
-        df = (3.0 * x + 2.0 * b) * x + c
-        with np.errstate(invalid="ignore", divide="ignore"):
-            step = np.where(df != 0, f / df, 0.0)
-        x = np.where(np.isfinite(step), x - step, x)
-    return x
+    return np.where(disc > 0, one, three) - b * (1.0 / 3.0)
 
 
 def quartic_roots(e4: Array, e3: Array, e2: Array, e1: Array, e0: Array) -> tuple[Array, Array]:

@@ -333,11 +333,10 @@ static void mean_centre(const double in[22], double out[3])
 #define RP3P_TWIN 1e-4
 #define RP3P_DUPLICATE_TOLERANCE 1e-9
 #define RP3P_NEAR_REAL 1e-2
-#define RP3P_CUBIC_NEWTON_STEPS 0
 #define RP3P_STEP_TOLERANCE 1e-14
 
-/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric, then
- * RP3P_CUBIC_NEWTON_STEPS Newton steps). */
+/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric; not polished: the
+ * Newton steps on eq. 12 that follow polish lambda, see resection/quartic.py). */
 static double rp3p_cubic_largest_root(double b, double c, double d)
 {
     /* (constant reciprocals: a division by 3 or 27 costs a true division in IEEE C) */
@@ -345,7 +344,6 @@ static double rp3p_cubic_largest_root(double b, double c, double d)
     const double q = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d;
     const double disc = 0.25 * q * q + p * p * p * (1.0 / 27.0);
     double x;
-    int it;
     if (disc > 0) {
         /* Cardano with one cube root: the larger-magnitude term, the other from their product */
         const double big = -0.5 * q - copysign(sqrt(disc), q);
@@ -357,16 +355,7 @@ static double rp3p_cubic_largest_root(double b, double c, double d)
         ca = ca > 1.0 ? 1.0 : (ca < -1.0 ? -1.0 : ca);
         x = 2.0 * rho * cos(acos(ca) * (1.0 / 3.0));
     }
-    x -= b * (1.0 / 3.0);
-    for (it = 0; it < RP3P_CUBIC_NEWTON_STEPS; ++it) {
-        const double f = ((x + b) * x + c) * x + d;
-        const double df = (3.0 * x + 2.0 * b) * x + c;
-        if (df != 0) {
-            const double step = f / df;
-            if (isfinite(step)) x -= step;
-        }
-    }
-    return x;
+    return x - b * (1.0 / 3.0);
 }
 
 /* Real roots and near-real candidates of e[0] u^4 + ... + e[4] (Ferrari). Not polished: the
