@@ -25,11 +25,11 @@ def both_backends(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatc
     """
     if request.param == "compiled" and not compiled.available():
         pytest.skip(f"compiled backend not available: {compiled.reason()}")
-    for name in ("p3p", "p3p_batch"):
-        bound = functools.partial(getattr(p3p_module, name), backend=request.param)
+    for module, name in ((p3p_module, "p3p"), (p3p_module, "p3p_batch"), (resect_module, "resect")):
+        bound = functools.partial(getattr(module, name), backend=request.param)
         monkeypatch.setattr(resection, name, bound)
-        # and where the runtime imported them itself (resect's P3P step, the CLI)
-        for module in (resect_module, cli_module):
-            if hasattr(module, name):
-                monkeypatch.setattr(module, name, bound)
+        # and where the runtime imported them itself (the CLI); resect passes its own
+        # ``backend`` to its P3P step, so it is bound itself
+        if hasattr(cli_module, name):
+            monkeypatch.setattr(cli_module, name, bound)
     return request.param

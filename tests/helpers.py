@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
+
+from resection import rotations
 
 DATA = Path(__file__).parent / "data"
 
@@ -59,3 +62,43 @@ BACKWARD_CASES = {
          [-0.025447202475895478, 0.051575846904061036, -1.7178666358377253]],
     ),
 }  # fmt: skip
+
+
+def reprojection_angles(
+    rotation: np.ndarray, centre: np.ndarray, image: np.ndarray, objects: np.ndarray, z: float = 1.0
+) -> np.ndarray:
+    """Angle (rad, per point) between each image ray (x, y, −z) and the ray of its object point
+    under the pose of eq. 1 (arctan2 of cross and dot: resolves angles down to rounding)."""
+    v = np.column_stack([image, -z * np.ones(len(image))])
+    u = (objects - centre) @ rotation  # = λ v for an exact pose
+    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
+
+
+def clear_caches(*modules: ModuleType) -> None:
+    """Clear every functools cache of the given modules (derivations recomputed from scratch)."""
+    for module in modules:
+        for obj in vars(module).values():
+            if callable(getattr(obj, "cache_clear", None)):
+                obj.cache_clear()
+
+
+# --------------------------------------------------------------- 180° rotations
+
+BASE_IMAGE = np.array([[0.21, -0.13], [-0.34, 0.07], [0.05, 0.38]])
+BASE_DEPTH = np.array([4.0, 5.5, 4.7])
+
+
+def rotated_problem(r: np.ndarray, centre=(10.0, -20.0, 30.0)):
+    """(image, objects, centre) of one fixed geometry (z = 1) seen with rotation r."""
+    centre = np.asarray(centre)
+    u = BASE_DEPTH[:, None] * np.column_stack([BASE_IMAGE, -np.ones(3)])
+    return BASE_IMAGE, centre + u @ r.T, centre
+
+
+HALF_TURNS = {
+    "x": np.diag([1.0, -1.0, -1.0]),
+    "y": np.diag([-1.0, 1.0, -1.0]),
+    "z": np.diag([-1.0, -1.0, 1.0]),
+    "xy": rotations.axis_angle_to_matrix([1.0, 1.0, 0.0], np.pi),
+    "xyz": rotations.axis_angle_to_matrix([1.0, -2.0, 3.0], np.pi),
+}

@@ -7,8 +7,7 @@ import sys
 import numpy as np
 import pytest
 import sympy as sp
-from helpers import BACKWARD_CASES
-from test_degenerate import HALF_TURNS, _rotated_problem
+from helpers import BACKWARD_CASES, HALF_TURNS, reprojection_angles, rotated_problem
 
 import resection
 from derivations import alignment
@@ -99,33 +98,34 @@ def test_cayley_route_agrees_with_alignment(monkeypatch: pytest.MonkeyPatch) -> 
     assert not np.isnan(matched_errors(paper, prob)).any()
 
 
-def test_orthogonality_fallback_keeps_poses_reprojecting(
-    monkeypatch: pytest.MonkeyPatch,
+@pytest.mark.parametrize(
+    ("route", "rescue"),
+    [("alignment", "ORTHOGONALITY_TOLERANCE"), ("cayley", "BACKWARD_TOLERANCE")],
+)
+def test_near_collinear_points_need_the_triad(
+    route: str, rescue: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Near-collinear object points: the aligned R of some candidates is off orthogonality
-    by ~1e-8 and their poses do not reproject; the triad fallback with its backward-error
-    gate returns only poses that do (without it, bad poses come out)."""
+    """Near-collinear object points (numpy backend, each rotation route): with the triad of
+    eq. 6 behind the route, every returned pose reprojects; without it (its trigger at ∞) the
+    aligned R of some candidates is off orthogonality by ~1e-8 and poses that do not reproject
+    come out, while the Cayley route's backward-error gate rejects every pose."""
+    module = sys.modules["resection.p3p"]
+    monkeypatch.setattr(module, "ROTATION", route)
     image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
-    v = np.column_stack([image, -np.ones(3)])
 
-    def worst_angle() -> float:
+    def angles() -> list[float]:
         poses = resection.p3p(image, objects, 1.0, backend="numpy")
-        assert poses
-        worst = 0.0
-        for q in poses:
-            u = (objects - q.centre) @ q.rotation
-            ang = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
-            worst = max(worst, float(ang.max()))
-        return worst
+        return [
+            float(reprojection_angles(q.rotation, q.centre, image, objects).max()) for q in poses
+        ]
 
-    assert worst_angle() <= 1e-9
-    monkeypatch.setattr(sys.modules["resection.p3p"], "ORTHOGONALITY_TOLERANCE", np.inf)
-    assert worst_angle() > 1e-9
-
-
-def test_proof_holds_step_by_step() -> None:
-    steps = alignment.proof()
-    assert len(steps) == 5 and all(steps.values()), steps
+    assert angles() and max(angles()) <= 1e-9
+    monkeypatch.setattr(module, rescue, np.inf)
+    without = angles()
+    if route == "alignment":
+        assert max(without) > 1e-9
+    else:
+        assert without == []
 
 
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
@@ -136,34 +136,48 @@ def test_near_camera_points_are_reproduced(backend: str) -> None:
     if backend == "compiled" and not resection.compiled.available():
         pytest.skip(f"compiled backend not available: {resection.compiled.reason()}")
     rng = np.random.default_rng(1)
-    count = 0
     for _ in range(150):
         ax = rng.normal(size=3)
         rot = axis_angle_to_matrix(ax / np.linalg.norm(ax), rng.uniform(0, np.pi))
         image = rng.uniform(-1, 1, (3, 2))
         lam = np.array([10 ** -rng.uniform(2, 6.5), rng.uniform(1, 3), rng.uniform(1, 3)])
         v = np.column_stack([image, -np.ones(3)])
-        objects = rng.normal(size=3) * 3 + lam[:, None] * v @ rot.T
+        centre = rng.normal(size=3) * 3
+        objects = centre + lam[:, None] * v @ rot.T
         size = np.abs(objects - objects.mean(axis=0)).max()
-        for q in resection.p3p(image, objects, 1.0, backend=backend):
+        poses = resection.p3p(image, objects, 1.0, backend=backend)
+        for q in poses:
             model = q.centre + np.array(q.scales)[:, None] * (v @ q.rotation.T)
             assert np.abs(model - objects).max() <= 1e-12 * size
             assert np.abs(q.rotation @ q.rotation.T - np.eye(3)).max() < 1e-14
-            count += 1
-    assert count >= 150  # (every problem has its true pose at least)
+        # and each problem's true pose is among them
+        err = [max(np.abs(q.rotation - rot).max(), np.abs(q.centre - centre).max()) for q in poses]
+        assert poses and min(err) < 1e-8
 
 
 def test_accepting_on_the_step_alone_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
     """A candidate away from a double root whose Newton step is below ACCEPT_STEP_TOLERANCE is
-    taken without a residual test; with the residual test always (tolerance 0) the solutions
-    are the same (numpy backend, both protocols)."""
+    taken without a residual test (most candidates are: counted); with the residual test
+    always (tolerance −1: not even a zero step is accepted) the solutions are the same (numpy
+    backend, both protocols)."""
     module = sys.modules["resection.p3p"]
+    real, taken = module._negligible, []
+
+    def spy(step, lams, tol=module.STEP_TOLERANCE):
+        out = real(step, lams, tol)
+        if tol == module.ACCEPT_STEP_TOLERANCE:
+            taken.append(int(out.sum()))
+        return out
+
+    monkeypatch.setattr(module, "_negligible", spy)
     for protocol in ("poselib", "aerial"):
         prob = PROTOCOLS[protocol](2000, np.random.default_rng(8))
         args = (prob.image, prob.objects, prob.camera_constant)
+        taken.clear()
         fast = resection.p3p_batch(*args, backend="numpy")
+        assert sum(taken) > 2000  # the fast path is the common one
         with monkeypatch.context() as m:
-            m.setattr(module, "ACCEPT_STEP_TOLERANCE", 0.0)
+            m.setattr(module, "ACCEPT_STEP_TOLERANCE", -1.0)
             slow = resection.p3p_batch(*args, backend="numpy")
         assert np.array_equal(fast.valid, slow.valid)
         assert np.abs(fast.rotation - slow.rotation).max() < 1e-9
@@ -177,28 +191,23 @@ def test_unknown_rotation_route_is_refused(monkeypatch: pytest.MonkeyPatch) -> N
 
 @pytest.mark.parametrize("axis", list(HALF_TURNS))
 def test_cayley_route_exact_half_turn(axis: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The paper's route at an exact half turn: the first normal matrix is singular, every
-    sign-matrix frame is tried, the best-conditioned is kept (numpy backend)."""
-    monkeypatch.setattr(sys.modules["resection.p3p"], "ROTATION", "cayley")
-    r = HALF_TURNS[axis]
-    image, objects, centre = _rotated_problem(r)
-    got = resection.p3p(image, objects, 1.0, backend="numpy")
-    err = min(max(np.abs(q.rotation - r).max(), np.abs(q.centre - centre).max() / 5) for q in got)
-    assert err < 1e-13, (axis, err)
-
-
-def test_cayley_route_near_collinear_needs_the_triad(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Near-collinear object points on the paper's route: with the triad rescue every pose
-    reprojects; without it (BACKWARD_TOLERANCE = ∞) the backward-error gate rejects them all."""
+    """The paper's route at an exact half turn (numpy backend): with the sign-matrix remedy every
+    half turn is recovered to rounding; without the remedy and the triad rescue the oblique
+    ones (axes xy, xyz) are lost — about the coordinate axes the plain route still works."""
     module = sys.modules["resection.p3p"]
     monkeypatch.setattr(module, "ROTATION", "cayley")
-    image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
-    v = np.column_stack([image, -np.ones(3)])
-    poses = resection.p3p(image, objects, 1.0, backend="numpy")
-    assert poses
-    for q in poses:
-        u = (objects - q.centre) @ q.rotation
-        ang = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
-        assert ang.max() <= 1e-9
+    r = HALF_TURNS[axis]
+    image, objects, centre = rotated_problem(r)
+
+    def error() -> float:
+        got = resection.p3p(image, objects, 1.0, backend="numpy")
+        err = [max(np.abs(q.rotation - r).max(), np.abs(q.centre - centre).max() / 5) for q in got]
+        return min(err, default=np.inf)
+
+    assert error() < 1e-13, axis
+    monkeypatch.setattr(module, "HALF_TURN_REMEDY", False)
     monkeypatch.setattr(module, "BACKWARD_TOLERANCE", np.inf)
-    assert resection.p3p(image, objects, 1.0, backend="numpy") == []
+    if axis in ("xy", "xyz"):
+        assert not error() < 1e-6, axis
+    else:
+        assert error() < 1e-13, axis

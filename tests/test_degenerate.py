@@ -8,13 +8,14 @@ kept as regression tests)."""
 from __future__ import annotations
 
 import io
+import sys
 import warnings
 from pathlib import Path
 
 import mpmath as mp
 import numpy as np
 import pytest
-from helpers import BACKWARD_CASES
+from helpers import BACKWARD_CASES, BASE_DEPTH, HALF_TURNS, reprojection_angles, rotated_problem
 
 import resection
 from resection import c_export, cli, rotations
@@ -183,6 +184,22 @@ def test_p3p_batch_degenerate_problems_have_no_solution() -> None:
 # --------------------------------------------------------------------------- resect
 
 RESECT = {"image_points": IMAGE6, "object_points": OBJECTS6, "camera_constant": 1.0}
+
+
+def test_the_backend_fixture_reaches_every_entry_point(
+    both_backends: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """p3p, p3p_batch and resect (whose P3P step takes its own ``backend``) all run the
+    fixture's backend: otherwise the "[numpy]" cases would test the compiled solver."""
+    p3p_module = sys.modules["resection.p3p"]
+    real, seen = p3p_module.resolve_backend, []
+    monkeypatch.setattr(
+        p3p_module, "resolve_backend", lambda name="auto": seen.append(real(name)) or real(name)
+    )
+    resection.p3p(IMAGE, OBJECTS, 1.0)
+    resection.p3p_batch(IMAGE[None], OBJECTS[None], 1.0)
+    resection.resect(**RESECT)
+    assert len(seen) >= 3 and set(seen) == {both_backends}, seen
 
 
 def test_resect_recovers_the_fixture_pose() -> None:  # the fixture itself is valid
@@ -526,29 +543,10 @@ def test_on_danger_cylinder_true_pose_found() -> None:
 # --------------------------------------------------------------- 180° rotations
 
 
-BASE_IMAGE = np.array([[0.21, -0.13], [-0.34, 0.07], [0.05, 0.38]])
-BASE_DEPTH = np.array([4.0, 5.5, 4.7])
-
-
-def _rotated_problem(r: np.ndarray, centre=(10.0, -20.0, 30.0)):
-    centre = np.asarray(centre)
-    u = BASE_DEPTH[:, None] * np.column_stack([BASE_IMAGE, -np.ones(3)])
-    return BASE_IMAGE, centre + u @ r.T, centre
-
-
-HALF_TURNS = {
-    "x": np.diag([1.0, -1.0, -1.0]),
-    "y": np.diag([-1.0, 1.0, -1.0]),
-    "z": np.diag([-1.0, -1.0, 1.0]),
-    "xy": rotations.axis_angle_to_matrix([1.0, 1.0, 0.0], np.pi),
-    "xyz": rotations.axis_angle_to_matrix([1.0, -2.0, 3.0], np.pi),
-}
-
-
 @pytest.mark.parametrize("axis", list(HALF_TURNS))
 def test_exact_half_turn_recovered_to_full_accuracy(axis: str) -> None:
     r = HALF_TURNS[axis]
-    image, objects, centre = _rotated_problem(r)
+    image, objects, centre = rotated_problem(r)
     for solve in ("p3p", "batch"):
         if solve == "p3p":
             got = [(q.rotation, q.centre) for q in resection.p3p(image, objects, 1.0)]
@@ -564,7 +562,7 @@ def test_exact_half_turn_recovered_to_full_accuracy(axis: str) -> None:
 @pytest.mark.parametrize("k", range(1, 16))
 def test_near_half_turn_recovered_to_full_accuracy(k: int) -> None:
     r = rotations.axis_angle_to_matrix([0.3, -0.5, 0.8], np.pi - 10.0**-k)
-    image, objects, centre = _rotated_problem(r)
+    image, objects, centre = rotated_problem(r)
     poses = resection.p3p(image, objects, 1.0)
     err_r = min(np.abs(q.rotation - r).max() for q in poses)
     err_c = min(np.abs(q.centre - centre).max() for q in poses)
@@ -577,7 +575,7 @@ def test_near_half_turn_at_utm_coordinates(k: int) -> None:
     # object coordinates near 5e6 are resolved to one ulp = 9.3e-10: over rays of length ~5
     # the data fix the rotation to ~2e-10 only, and the centre to a few ulps
     r = rotations.axis_angle_to_matrix([0.3, -0.5, 0.8], np.pi - 10.0**-k)
-    image, objects, centre = _rotated_problem(r, centre=(5e5, 5e6, 300.0))
+    image, objects, centre = rotated_problem(r, centre=(5e5, 5e6, 300.0))
     poses = resection.p3p(image, objects, 1.0)
     ulp = np.spacing(5e6)
     err_r = min(np.abs(q.rotation - r).max() for q in poses)
@@ -705,12 +703,10 @@ def test_no_solution_with_an_object_point_at_the_centre() -> None:
 @pytest.mark.parametrize("case", list(BACKWARD_CASES))
 def test_every_returned_pose_reprojects(case: str) -> None:
     image, objects = (np.array(a) for a in BACKWARD_CASES[case])
-    v = np.column_stack([image, -np.ones(3)])
     poses = resection.p3p(image, objects, 1.0)
     assert poses
     for q in poses:
-        u = (objects - q.centre) @ q.rotation
-        angle = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
+        angle = reprojection_angles(q.rotation, q.centre, image, objects)
         assert angle.max() <= 1e-9, angle
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import poselib
 import pytest
 import sympy as sp
+from helpers import clear_caches
 
 from derivations import collinearity, printed
 from derivations import projection_centre as pc
@@ -161,12 +162,14 @@ def test_eq16_proofs() -> None:
 
 
 def test_eq16_centroid_readings() -> None:
-    (v,) = pc.verdicts()
-    assert v.equation == "16" and v.verdict == "holds"
-    # what the verdict says of the centroid readings, on the exact counterexample
+    # the exact counterexample first (the verdict refuses to be issued without it) ...
     cx = pc.centroid_counterexample()
     assert cx["centroid_reading"] != cx["centre"]
     assert cx["weighted_centroid"] == cx["centre"] == cx["average"]
+    # ... then what the verdict says of the centroid readings
+    (v,) = pc.verdicts()
+    assert v.equation == "16" and v.verdict == "holds"
+    assert "centroid" in v.why and "λ-weighted" in v.why
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -296,20 +299,22 @@ def test_verdicts_stable() -> None:
     assert got == {"13": "erratum", "14": "erratum", "15": "erratum", "16": "holds"}
     # recomputed from scratch (every cache of the modules behind them cleared), identical
     first = [v.as_json() for v in rp.verdicts() + pc.verdicts()]
-    _clear_caches()
+    clear_caches(collinearity, sf, rp, pc)
     assert [v.as_json() for v in rp.verdicts() + pc.verdicts()] == first
 
 
-def _clear_caches() -> None:
-    for module in (collinearity, sf, rp, pc):
-        for obj in vars(module).values():
-            if callable(getattr(obj, "cache_clear", None)):
-                obj.cache_clear()
+@pytest.fixture
+def fresh_rp(monkeypatch: pytest.MonkeyPatch):
+    """A monkeypatch whose patches, and the verdicts cached under them, are gone afterwards."""
+    yield monkeypatch
+    monkeypatch.undo()
+    rp._verdicts.cache_clear()
 
 
-def test_a_stated_fact_that_fails_stops_the_verdicts(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_stated_fact_that_fails_stops_the_verdicts(fresh_rp: pytest.MonkeyPatch) -> None:
     """The errata texts of eqs. 13–15 state facts (printed 14 = AᵀA of printed 13, ...):
     if one did not hold, no verdict is issued."""
+    monkeypatch = fresh_rp
     real = rp.comparison()
     for claim in rp.CLAIMS:
         monkeypatch.setattr(rp, "comparison", lambda claim=claim: {**real, claim: False})

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import pytest
 import sympy as sp
+from helpers import clear_caches
 
 from derivations import collinearity, printed
 from derivations import scale_factors as sf
@@ -234,19 +235,12 @@ def test_eq12_is_grunerts_law_of_cosines() -> None:
 # --- the derived forms come from the model ---------------------------------------------------
 
 
-def _clear_caches() -> None:
-    for module in (collinearity, sf):
-        for obj in vars(module).values():
-            if callable(getattr(obj, "cache_clear", None)):
-                obj.cache_clear()
-
-
 @pytest.fixture
 def fresh(monkeypatch: pytest.MonkeyPatch):
-    _clear_caches()
+    clear_caches(collinearity, sf)
     yield monkeypatch
     monkeypatch.undo()
-    _clear_caches()
+    clear_caches(collinearity, sf)
 
 
 def test_derived_eq12_follows_a_scaled_rotation(fresh: pytest.MonkeyPatch) -> None:
