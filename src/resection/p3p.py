@@ -188,6 +188,8 @@ BLOCK = 4096
 
 def _solve(image: Array, objects: Array, z: Array) -> P3PBatch:
     """Solve in blocks of :data:`BLOCK` problems (see :func:`_solve_block`)."""
+    if ROTATION not in ROTATIONS:
+        raise ValueError(f"ROTATION: {ROTATION!r} is not one of {ROTATIONS}")
     n = image.shape[0]
     out = P3PBatch(
         np.zeros((n, 4, 3, 3)),
@@ -377,8 +379,6 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     image (N,3,2) reduced image coordinates, objects (N,3,3), z (N,).
     """
     n = image.shape[0]
-    if ROTATION not in ROTATIONS:
-        raise ValueError(f"ROTATION: {ROTATION!r} is not one of {ROTATIONS}")
     with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
         img = image / z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
         # each third first, as in C: no overflow at 1e308
@@ -404,7 +404,6 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
         twin = (du <= TWIN * np.abs(u)[:, :, None]) & ok[:, None, :] & ~np.eye(4, dtype=bool)
         twin = twin.any(axis=-1) & ok
         prob, slot = np.nonzero(ok)
-        m = prob.size
         g = [v[prob] for v in gd]
         lams = list(k.back_substitution(*g, u[prob, slot]))
         other = 3 - FB  # the factor given by the root itself (with λ1)
@@ -443,10 +442,10 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
                 extra[FB] = value[pick]
                 lams = [np.concatenate([v, e]) for v, e in zip(lams, extra, strict=True)]
                 alive = np.concatenate([alive, alive[two]])
-                m = prob.size
 
-        def polish(g, l1, l2, l3, start, near, alive):
+        def polish(g, l1, l2, l3, near, alive):
             """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual; 0 if accepted)."""
+            start = (l1, l2, l3)
             settled = ~near
             for _ in range(NEWTON_STEPS):
                 s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
@@ -506,7 +505,7 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
         # residual hides a large error, the residual being quadratic in it there: such
         # candidates are converged only once the Newton step is negligible as well
         near = (slot >= 4) | twin[prob, slot % 4]  # (slot + 4: a fallback's second root)
-        l1, l2, l3, res = polish(g, l1, l2, l3, (l1, l2, l3), near, alive)
+        l1, l2, l3, res = polish(g, l1, l2, l3, near, alive)
         alive = physical(l1, l2, l3, res, alive)
         # two solutions close to one double root (their λ differ by ~√ε of the root) can both
         # be missed by Newton from the twin starts, which then reach one of them twice: from a
@@ -516,7 +515,7 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
         if mir.size:
             gm = [v[mir] for v in g]
             lm, ok_m = _second_root(gm, [l1[mir], l2[mir], l3[mir]])
-            m1, m2, m3, res_m = polish(gm, *lm, tuple(lm), np.ones(mir.size, bool), ok_m)
+            m1, m2, m3, res_m = polish(gm, *lm, np.ones(mir.size, bool), ok_m)
             ok_m = physical(m1, m2, m3, res_m, ok_m)
             prob, slot = np.concatenate([prob, prob[mir]]), np.concatenate([slot, slot[mir] + 8])
             l1, l2, l3 = (np.concatenate(pair) for pair in ((l1, m1), (l2, m2), (l3, m3)))
