@@ -22,13 +22,16 @@ has no such singularity and no solve per solution; its conditioning is that of B
 triangle), the geometry's own. Eqs. 13–15 stay derived and checked
 (:mod:`derivations.rotation_parameters`) and are the numpy backend's ``ROTATION = "cayley"``.
 
-Proof (:func:`proof`, each step an exact sympy identity): (i) the kernel's R is (A M)ᵀ with
-M the dual basis (structural); (ii) M B = I for every B (:func:`dual_basis_check`); (iii) a
-Cayley rotation preserves cross products (:func:`cross_product_check`), so on the model of
-eq. 1 — where eq. 6 gives the first two columns of B = R A — also the third: B = R A; (iv)
-RᵀR = I for the Cayley rotation of eqs. 2–3, hence Rᵀ B = A, A M = Rᵀ B B⁻¹ = Rᵀ and the
-kernel returns R; (v) the centre is eq. 16 averaged. :func:`model_check` evaluates the whole
-chain at random rational configurations of eq. 1 (exact arithmetic) as an independent check.
+Proof (:func:`proof`, each step an exact sympy identity; the kernel's R is (A M)ᵀ by its
+definition, M the dual basis): (i) M B = I for every B (:func:`dual_basis_check`); (ii) on the
+model of eq. 1 (X_ij from ``rotation_parameters.model_substitution``) B = R A — eq. 6 for the
+two sides, and for their cross product because a rotation preserves cross products
+(:func:`cross_product_check`); (iii) RᵀR = I for the Cayley rotation of eqs. 2–3
+(``cayley.orthogonality_residual``), hence Rᵀ B = A, A M = Rᵀ B B⁻¹ = Rᵀ and the kernel
+returns R; (iv) :func:`centre` is ``projection_centre.centre_average`` (eq. 16 averaged);
+(v) :func:`point_centres` is eq. 16 at each point (``projection_centre.centre_from_point``).
+:func:`model_check` evaluates the whole chain at random rational configurations of eq. 1
+(exact arithmetic) as an independent check.
 
 Note the direction: Rᵀ maps the object sides onto the camera sides exactly (Rᵀ B = A M B = A
 for any λ); R maps the camera sides onto the object sides only up to the orthogonality defect
@@ -43,6 +46,7 @@ from functools import cache
 import sympy as sp
 
 from derivations import symbols as s
+from derivations.cayley import orthogonality_residual
 from derivations.cayley import rotation_matrix as cayley_rotation_matrix
 from derivations.exact import is_zero
 
@@ -58,10 +62,6 @@ MEAN = tuple(sp.Symbol(f"{n}m", real=True) for n in ("X", "Y", "Z"))
 ROT = sp.Matrix(3, 3, lambda m, n: sp.Symbol(f"r{m + 1}{n + 1}", real=True))
 
 
-def _cross(u: sp.Matrix, v: sp.Matrix) -> sp.Matrix:
-    return u.cross(v)
-
-
 def object_sides() -> tuple[sp.Matrix, sp.Matrix]:
     """D1 = X_12 and D2 = X_31 as the difference symbols of eq. 7."""
     return tuple(sp.Matrix([s.Xd[p], s.Yd[p], s.Zd[p]]) for p in SIDES)  # type: ignore[return-value]
@@ -70,7 +70,7 @@ def object_sides() -> tuple[sp.Matrix, sp.Matrix]:
 def object_frame() -> sp.Matrix:
     """B = [D1 D2 D1×D2] (columns)."""
     d1, d2 = object_sides()
-    return sp.Matrix.hstack(d1, d2, _cross(d1, d2))
+    return sp.Matrix.hstack(d1, d2, d1.cross(d2))
 
 
 @cache
@@ -81,7 +81,7 @@ def dual_basis() -> sp.Matrix:
     for a sliver triangle); :func:`dual_basis_check` proves B⁻¹ B = I."""
     b = [object_frame()[:, k] for k in range(3)]
     det = b[2].dot(b[2])
-    rows = (_cross(b[1], b[2]), _cross(b[2], b[0]), b[2])
+    rows = (b[1].cross(b[2]), b[2].cross(b[0]), b[2])
     return sp.Matrix.vstack(*(r.T / det for r in rows))
 
 
@@ -94,7 +94,7 @@ def camera_sides() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """d1 = p_1 − p_2, d2 = p_3 − p_1 (the sides of :data:`SIDES`) and d1 × d2."""
     d1 = camera_point(SIDES[0][0]) - camera_point(SIDES[0][1])
     d2 = camera_point(SIDES[1][0]) - camera_point(SIDES[1][1])
-    return d1, d2, _cross(d1, d2)
+    return d1, d2, d1.cross(d2)
 
 
 def dual_matrix() -> sp.Matrix:
@@ -104,10 +104,9 @@ def dual_matrix() -> sp.Matrix:
 
 @cache
 def rotation() -> sp.Matrix:
-    """R = Σ_k m_k d_kᵀ (Rᵀ = A B⁻¹), in the dual-basis symbols, λ and the image data."""
-    m = dual_matrix()
-    sides = camera_sides()
-    return sum((m[k, :].T * sides[k].T for k in range(3)), sp.zeros(3, 3))
+    """R = (A M)ᵀ = Σ_k m_k d_kᵀ (Rᵀ = A B⁻¹ with M = B⁻¹), in the dual-basis symbols, λ and
+    the image data."""
+    return (sp.Matrix.hstack(*camera_sides()) * dual_matrix()).T
 
 
 @cache
@@ -116,6 +115,19 @@ def centre() -> sp.Matrix:
     over the three points."""
     pbar = sum((camera_point(i) for i in s.INDICES), sp.zeros(3, 1)) / 3
     return sp.Matrix(MEAN) - ROT * pbar
+
+
+def orthonormalisation() -> sp.Matrix:
+    """The solver's Newton–Schulz step R ← R − E R / 2, E = R Rᵀ − I, in the entries :data:`ROT`
+    (hand-written in both drivers, with the defect Σ_{i≤j} |E_ij|; here for its op count)."""
+    e = ROT * ROT.T - sp.eye(3)
+    return ROT - e * ROT / 2
+
+
+def point_centres() -> sp.Matrix:
+    """Eq. 16 at each point for a rotation R (entries :data:`ROT`): X0_i = X_i − λ_i R v_i,
+    stacked (9 × 1, point by point) — the centres whose spread is the backward error."""
+    return sp.Matrix.vstack(*(s.object_point(i) - ROT * camera_point(i) for i in s.INDICES))
 
 
 def dual_basis_check() -> bool:
@@ -128,24 +140,31 @@ def cross_product_check() -> bool:
     u = sp.Matrix(sp.symbols("u1:4", real=True))
     v = sp.Matrix(sp.symbols("w1:4", real=True))
     r = cayley_rotation_matrix()
-    return all(is_zero(e) for e in r * _cross(u, v) - _cross(r * u, r * v))
+    return all(is_zero(e) for e in r * u.cross(v) - (r * u).cross(r * v))
 
 
+@cache
 def proof() -> dict[str, bool]:
     """The steps (i)–(v) of the module docstring, each an exact identity (see there)."""
-    sides = camera_sides()
-    a = sp.Matrix.hstack(*sides)
+    from derivations.projection_centre import centre_average, centre_from_point
+    from derivations.rotation_parameters import model_substitution
+
     r = cayley_rotation_matrix()
+    a = sp.Matrix.hstack(*camera_sides())
+    on_model = object_frame().xreplace(model_substitution())
+    rot = {ROT[m, n]: r[m, n] for m in range(3) for n in range(3)}
     xbar = sum((s.object_point(i) for i in s.INDICES), sp.zeros(3, 1)) / 3
-    per_point = [s.object_point(i) - ROT * camera_point(i) for i in s.INDICES]  # eq. 16
-    averaged = centre().subs(dict(zip(MEAN, xbar, strict=True)))
+    averaged = centre().xreplace({**rot, **dict(zip(MEAN, xbar, strict=True))})
+    per_point = point_centres().xreplace(rot)
     return {
-        "(i) R = (A M)^T": all(is_zero(e) for e in rotation() - (a * dual_matrix()).T),
-        "(ii) M B = I": dual_basis_check(),
-        "(iii) R(u x v) = Ru x Rv": cross_product_check(),
-        "(iv) R^T R = I": all(is_zero(e) for e in r.T * r - sp.eye(3)),
-        "(v) X0 = mean of eq. 16": all(
-            is_zero(e) for e in averaged - sum(per_point, sp.zeros(3, 1)) / 3
+        "(i) M B = I": dual_basis_check(),
+        "(ii) B = R A on eq. 1": all(is_zero(e) for e in on_model - r * a),
+        "(iii) R^T R = I": all(is_zero(e) for e in orthogonality_residual()),
+        "(iv) X0 = eq. 16 averaged": all(is_zero(e) for e in averaged - centre_average()),
+        "(v) X0_i = eq. 16 at point i": all(
+            is_zero(per_point[3 * (i - 1) + c] - centre_from_point(i)[c])
+            for i in s.INDICES
+            for c in range(3)
         ),
     }
 

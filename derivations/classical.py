@@ -410,10 +410,11 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
 
     ``P3P, one triple``: scale_system + eliminant + object_dual_basis once, then per real
     root (up to four, all four counted) back_substitution + one scale_residual + one
-    newton_step + alignment + mean_centre (the C solver's kernels) — the quartic root finder,
-    the orthonormalisation and the validity checks are hand-written and not counted, and the
-    solver takes further Newton steps where a root's residual demands it, so this is a lower
-    bound.
+    newton_step + alignment + mean_centre (the C solver's kernels) + the hand-written
+    Newton–Schulz orthonormalisation (``alignment.orthonormalisation`` counted the same way,
+    plus 11 for its defect) — the quartic root finder and the other validity checks are
+    hand-written and not counted, and the solver takes further Newton steps where a root's
+    residual demands it, so this is a lower bound.
 
     ``direct (n points)``: ``triples`` P3P solves plus the reprojection of up to
     4·``triples`` candidates at n points (≈ 20 ops per point, estimated).
@@ -423,6 +424,7 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
     the last two estimated by formula, not counted. ``classical`` multiplies by
     ``iterations``.
     """
+    from derivations import alignment
     from derivations import codegen as cg
     from derivations import codegen_classical as cc
 
@@ -437,6 +439,10 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
             "mean_centre",
         )
     )
+    step = alignment.orthonormalisation()
+    reps, reduced = sp.cse(list(step), optimizations="basic", order="canonical")
+    per_root += sum(sp.count_ops(e) for _, e in reps) + sum(sp.count_ops(e) for e in reduced)
+    per_root += 11  # the defect: six absolute values and five additions
     one = k["scale_system"] + k["eliminant"] + k["object_dual_basis"] + 4 * per_root
     direct = triples * one + 4 * triples * n * 20
     per_iteration = n * (cc.kernel().op_count + 108) + 144

@@ -503,6 +503,17 @@ def kernels() -> tuple[Kernel, ...]:
             tuple(zip(("X0", "Y0", "Z0"), alignment.centre(), strict=True)),
         ),
         Kernel(
+            "point_centres",
+            "X0_i = X_i - lambda_i R v_i for each point i, R row-major (eq. 16 per point)",
+            "eq. 16 (derivations.alignment.point_centres), the triad's backward error",
+            (*alignment.ROT, *lam, *data[:7], *(v for i in I3 for v in (s.X[i], s.Y[i], s.Z[i]))),
+            tuple(
+                (f"{name}_{i}", alignment.point_centres()[3 * (i - 1) + c])
+                for i in I3
+                for c, name in enumerate(("X0", "Y0", "Z0"))
+            ),
+        ),
+        Kernel(
             "normal_equations",
             "normal matrix N = A^T A and vector m = A^T l of eqs. 13-15",
             "eqs. 13-15 (derivations.rotation_parameters.observation_equations)",
@@ -915,12 +926,14 @@ static void rp3p_frame(double p[3][3], double e[3][3])
 static void rp3p_centres(double obj[3][3], const double data[16], const double lam[3],
                          const double r[9], double cen[9])
 {
-    int i, row;
+    double in[28];
+    int i, c;
+    for (i = 0; i < 9; ++i) in[i] = r[i];
+    for (i = 0; i < 3; ++i) in[9 + i] = lam[i];
+    for (i = 0; i < 7; ++i) in[12 + i] = data[i];
     for (i = 0; i < 3; ++i)
-        for (row = 0; row < 3; ++row)
-            cen[3 * i + row] = obj[i][row] - lam[i] * (r[3 * row] * data[2 * i] +
-                                                       r[3 * row + 1] * data[2 * i + 1] -
-                                                       r[3 * row + 2]);
+        for (c = 0; c < 3; ++c) in[19 + 3 * i + c] = obj[i][c];
+    point_centres(in, cen);
 }
 
 /* R and the per-point centres for known lambda from eq. 6 (X_i - X_j = R (lambda_i v_i -

@@ -364,13 +364,9 @@ def _triad(obj: Array, im: list[Array], lam: tuple[Array, Array, Array]):
 
 
 def _centres(obj: Array, im: list[Array], lam: tuple[Array, ...], r: list[Array]) -> list[Array]:
-    """Per-point centres X0_i = X_i − λ_i R v_i of eq. 16 (9 arrays, as in C)."""
-    return [
-        obj[:, i, row]
-        - lam[i] * (r[3 * row] * im[2 * i] + r[3 * row + 1] * im[2 * i + 1] - r[3 * row + 2])
-        for i in range(3)
-        for row in range(3)
-    ]
+    """Per-point centres X0_i = X_i − λ_i R v_i of eq. 16 (9 arrays, the generated kernel)."""
+    pts = [obj[:, i, c] for i in range(3) for c in range(3)]
+    return list(k.point_centres(*r, *lam, *im, np.ones_like(lam[0]), *pts))
 
 
 def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:

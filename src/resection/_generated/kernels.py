@@ -21,6 +21,7 @@ __all__ = [
     "newton_step",
     "normal_equations",
     "object_dual_basis",
+    "point_centres",
     "pose",
     "scale_residual",
     "scale_system",
@@ -384,6 +385,72 @@ def mean_centre(
         X0,
         Y0,
         Z0,
+    )
+
+
+def point_centres(
+    r11,
+    r12,
+    r13,
+    r21,
+    r22,
+    r23,
+    r31,
+    r32,
+    r33,
+    lam1,
+    lam2,
+    lam3,
+    x1,
+    y1,
+    x2,
+    y2,
+    x3,
+    y3,
+    z,
+    X1,
+    Y1,
+    Z1,
+    X2,
+    Y2,
+    Z2,
+    X3,
+    Y3,
+    Z3,
+):
+    """X0_i = X_i - lambda_i R v_i for each point i, R row-major (eq. 16 per point).
+
+    From eq. 16 (derivations.alignment.point_centres), the triad's backward error.
+    Returns (X0_1, Y0_1, Z0_1, X0_2, Y0_2, Z0_2, X0_3, Y0_3, Z0_3); 63 ops after CSE.
+    """
+    _tmp0 = lam1 * z
+    _tmp1 = lam1 * x1
+    _tmp2 = lam1 * y1
+    _tmp3 = lam2 * z
+    _tmp4 = lam2 * x2
+    _tmp5 = lam2 * y2
+    _tmp6 = lam3 * z
+    _tmp7 = lam3 * x3
+    _tmp8 = lam3 * y3
+    X0_1 = X1 + _tmp0 * r13 - _tmp1 * r11 - _tmp2 * r12
+    Y0_1 = Y1 + _tmp0 * r23 - _tmp1 * r21 - _tmp2 * r22
+    Z0_1 = Z1 + _tmp0 * r33 - _tmp1 * r31 - _tmp2 * r32
+    X0_2 = X2 + _tmp3 * r13 - _tmp4 * r11 - _tmp5 * r12
+    Y0_2 = Y2 + _tmp3 * r23 - _tmp4 * r21 - _tmp5 * r22
+    Z0_2 = Z2 + _tmp3 * r33 - _tmp4 * r31 - _tmp5 * r32
+    X0_3 = X3 + _tmp6 * r13 - _tmp7 * r11 - _tmp8 * r12
+    Y0_3 = Y3 + _tmp6 * r23 - _tmp7 * r21 - _tmp8 * r22
+    Z0_3 = Z3 + _tmp6 * r33 - _tmp7 * r31 - _tmp8 * r32
+    return (
+        X0_1,
+        Y0_1,
+        Z0_1,
+        X0_2,
+        Y0_2,
+        Z0_2,
+        X0_3,
+        Y0_3,
+        Z0_3,
     )
 
 

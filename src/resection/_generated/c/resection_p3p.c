@@ -317,6 +317,59 @@ static void mean_centre(const double in[22], double out[3])
     out[2] = Zm - _tmp3*r31 - _tmp4*r32 - _tmp5*r33;
 }
 
+/* X0_i = X_i - lambda_i R v_i for each point i, R row-major (eq. 16 per point). From eq. 16 (derivations.alignment.point_centres), the triad's backward error; 63 ops after CSE.
+ * in:  r11, r12, r13, r21, r22, r23, r31, r32, r33, lam1, lam2, lam3, x1, y1, x2, y2, x3, y3, z, X1, Y1, Z1, X2, Y2, Z2, X3, Y3, Z3
+ * out: X0_1, Y0_1, Z0_1, X0_2, Y0_2, Z0_2, X0_3, Y0_3, Z0_3 */
+static void point_centres(const double in[28], double out[9])
+{
+    const double r11 = in[0];
+    const double r12 = in[1];
+    const double r13 = in[2];
+    const double r21 = in[3];
+    const double r22 = in[4];
+    const double r23 = in[5];
+    const double r31 = in[6];
+    const double r32 = in[7];
+    const double r33 = in[8];
+    const double lam1 = in[9];
+    const double lam2 = in[10];
+    const double lam3 = in[11];
+    const double x1 = in[12];
+    const double y1 = in[13];
+    const double x2 = in[14];
+    const double y2 = in[15];
+    const double x3 = in[16];
+    const double y3 = in[17];
+    const double z = in[18];
+    const double X1 = in[19];
+    const double Y1 = in[20];
+    const double Z1 = in[21];
+    const double X2 = in[22];
+    const double Y2 = in[23];
+    const double Z2 = in[24];
+    const double X3 = in[25];
+    const double Y3 = in[26];
+    const double Z3 = in[27];
+    const double _tmp0 = lam1*z;
+    const double _tmp1 = lam1*x1;
+    const double _tmp2 = lam1*y1;
+    const double _tmp3 = lam2*z;
+    const double _tmp4 = lam2*x2;
+    const double _tmp5 = lam2*y2;
+    const double _tmp6 = lam3*z;
+    const double _tmp7 = lam3*x3;
+    const double _tmp8 = lam3*y3;
+    out[0] = X1 + _tmp0*r13 - _tmp1*r11 - _tmp2*r12;
+    out[1] = Y1 + _tmp0*r23 - _tmp1*r21 - _tmp2*r22;
+    out[2] = Z1 + _tmp0*r33 - _tmp1*r31 - _tmp2*r32;
+    out[3] = X2 + _tmp3*r13 - _tmp4*r11 - _tmp5*r12;
+    out[4] = Y2 + _tmp3*r23 - _tmp4*r21 - _tmp5*r22;
+    out[5] = Z2 + _tmp3*r33 - _tmp4*r31 - _tmp5*r32;
+    out[6] = X3 + _tmp6*r13 - _tmp7*r11 - _tmp8*r12;
+    out[7] = Y3 + _tmp6*r23 - _tmp7*r21 - _tmp8*r22;
+    out[8] = Z3 + _tmp6*r33 - _tmp7*r31 - _tmp8*r32;
+}
+
 /* 0-based index of the scale factor with the fallback of fallback_scale */
 #define RP3P_FALLBACK_INDEX 1
 
@@ -486,12 +539,14 @@ static void rp3p_frame(double p[3][3], double e[3][3])
 static void rp3p_centres(double obj[3][3], const double data[16], const double lam[3],
                          const double r[9], double cen[9])
 {
-    int i, row;
+    double in[28];
+    int i, c;
+    for (i = 0; i < 9; ++i) in[i] = r[i];
+    for (i = 0; i < 3; ++i) in[9 + i] = lam[i];
+    for (i = 0; i < 7; ++i) in[12 + i] = data[i];
     for (i = 0; i < 3; ++i)
-        for (row = 0; row < 3; ++row)
-            cen[3 * i + row] = obj[i][row] - lam[i] * (r[3 * row] * data[2 * i] +
-                                                       r[3 * row + 1] * data[2 * i + 1] -
-                                                       r[3 * row + 2]);
+        for (c = 0; c < 3; ++c) in[19 + 3 * i + c] = obj[i][c];
+    point_centres(in, cen);
 }
 
 /* R and the per-point centres for known lambda from eq. 6 (X_i - X_j = R (lambda_i v_i -

@@ -14,6 +14,7 @@
  *   object_dual_basis       42 ops   eq. 6 aligned (derivations.alignment.dual_basis), once per problem
  *   alignment               69 ops   eq. 6 aligned (derivations.alignment.rotation)
  *   mean_centre             37 ops   eq. 16 averaged over the points (derivations.alignment.centre)
+ *   point_centres           63 ops   eq. 16 (derivations.alignment.point_centres), the triad's backward error
  */
 #ifndef RESECTION_P3P_H
 #define RESECTION_P3P_H
