@@ -40,7 +40,6 @@ E = R Rᵀ − I, R d_k = (I + E) D_k. Where λ does not solve eq. 12 exactly, E
 
 from __future__ import annotations
 
-import random
 from functools import cache
 
 import sympy as sp
@@ -48,6 +47,7 @@ import sympy as sp
 from derivations import symbols as s
 from derivations.cayley import orthogonality_residual
 from derivations.cayley import rotation_matrix as cayley_rotation_matrix
+from derivations.configurations import rational_configuration
 from derivations.exact import is_zero
 
 #: The two object sides of eq. 7 that span the frame: D1 = X_1 − X_2 (pair 12) and
@@ -169,48 +169,25 @@ def proof() -> dict[str, bool]:
     }
 
 
-def _rational(rng: random.Random) -> sp.Rational:
-    return sp.Rational(rng.randint(-40, 40), rng.randint(1, 9))
-
-
 def model_check(samples: int = 4, seed: int = 0) -> bool:
-    """On eq. 1's model (X_i = X0 + λ_i R v_i, R = R(a, b, c)) at random rational
-    configurations, :func:`rotation` and :func:`centre` with B⁻¹ from :func:`dual_basis`
-    return R and X0 exactly (rational arithmetic)."""
-    rng = random.Random(seed)
-    done = 0
+    """On eq. 1's model at the exact configurations ``rational_configuration(seed + k)``,
+    :func:`rotation` and :func:`centre` with B⁻¹ from :func:`dual_basis` return R(a, b, c) and
+    X0 exactly (rational arithmetic); a draw with collinear object points is skipped."""
+    done, k = 0, 0
     while done < samples:
-        vals = {sym: _rational(rng) for sym in (*s.CAYLEY, *s.CENTRE)}
-        for i in s.INDICES:
-            vals.update({s.x[i]: _rational(rng), s.y[i]: _rational(rng)})
-            vals[s.lam[i]] = sp.Rational(rng.randint(1, 50), rng.randint(1, 9))
-        vals[s.z] = sp.Rational(rng.randint(1, 50), rng.randint(1, 9))
-        r = cayley_rotation_matrix().subs(vals)
-        pts = {
-            i: s.centre().subs(vals) + vals[s.lam[i]] * r * s.image_vector(i).subs(vals)
-            for i in s.INDICES
-        }
-        for i in s.INDICES:
-            vals.update({s.X[i]: pts[i][0], s.Y[i]: pts[i][1], s.Z[i]: pts[i][2]})
-        for i, j in s.PAIRS:
-            diff = pts[i] - pts[j]
-            vals.update({s.Xd[(i, j)]: diff[0], s.Yd[(i, j)]: diff[1], s.Zd[(i, j)]: diff[2]})
-        frame = object_frame().subs(vals)
-        if frame.det() == 0:  # collinear draw: no frame, draw again
+        config = rational_configuration(seed + k)
+        k += 1
+        vals = config.substitution()
+        if object_frame().subs(vals).det() == 0:  # collinear: no frame
             continue
-        mean = (pts[1] + pts[2] + pts[3]) / 3
-        vals.update(dict(zip(MEAN, mean, strict=True)))
-        vals.update(
-            {
-                DUAL[k][c]: e
-                for k in range(3)
-                for c in range(3)
-                for e in [dual_basis()[k, c].subs(vals)]
-            }
-        )
+        vals.update(zip(MEAN, (sum(c) / 3 for c in zip(*config.objects, strict=True)), strict=True))
+        dual = dual_basis().subs(vals)
+        vals.update({DUAL[m][n]: dual[m, n] for m in range(3) for n in range(3)})
         aligned = rotation().subs(vals)
         vals.update({ROT[m, n]: aligned[m, n] for m in range(3) for n in range(3)})
-        if aligned != r or centre().subs(vals) != s.centre().subs(vals):
+        if aligned != cayley_rotation_matrix().subs(vals):
+            return False
+        if list(centre().subs(vals)) != list(config.centre):
             return False
         done += 1
     return True

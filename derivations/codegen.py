@@ -685,12 +685,17 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 """
 
 
+def c_kernels() -> tuple[Kernel, ...]:
+    """The kernels emitted into the C export (the numpy-only Cayley route left out)."""
+    return tuple(k for k in kernels() if k.in_c)
+
+
 def c_header() -> str:
     lines = ["/*"]
     lines += [" *" + line[1:] for line in _header_lines("*", c=True)]
     lines.append(" *")
     lines.append(" * Kernels (static in resection_p3p.c), sympy.count_ops after CSE:")
-    for k in (k for k in kernels() if k.in_c):
+    for k in c_kernels():
         lines.append(f" *   {k.name:<20s} {k.op_count:5d} ops   {k.equations}")
     lines.append(" */")
     lines.append("#ifndef RESECTION_P3P_H")
@@ -746,9 +751,7 @@ def c_source() -> str:
     lines.append("#include <math.h>")
     lines.append("#include <stddef.h>")
     lines.append("")
-    for k in kernels():
-        if not k.in_c:
-            continue
+    for k in c_kernels():
         lines += _c_kernel(k)
         lines.append("")
     lines.append("/* 0-based index of the scale factor with the fallback of fallback_scale */")
