@@ -376,7 +376,8 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     """
     n = image.shape[0]
     with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
-        img = image / z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
+        inv_z = 1.0 / z  # one reciprocal, as in C
+        img = image * inv_z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
         # each third first, as in C: no overflow at 1e308
         centroid = (objects * (1.0 / 3.0)).sum(axis=1)
         centred = objects - centroid[:, None]
@@ -630,7 +631,7 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
 
     # scatter: scale factors per slot, duplicates removed, then rank by λ1 (stable in slot)
     p, sl = prob[alive], slot[alive]
-    factor = scale[p] / z[p]
+    factor = scale[p] * inv_z[p]  # (as in C: λ · (scale · 1/z))
     lam_norm = np.stack([l1[alive], l2[alive], l3[alive]], axis=-1)  # normalised: no overflow
     lam_out = lam_norm * factor[:, None]
     lam_slots = np.zeros((n, SLOTS, 3))
