@@ -8,12 +8,11 @@ import importlib
 import pytest
 
 import resection
-from resection import compiled
+from resection import cli as cli_module
+from resection import compiled, solver
 
-# the submodule (the package attribute ``resection.p3p`` is the function)
-p3p_module = importlib.import_module("resection.p3p")
+# the submodule (the package attribute ``resection.resect`` is the function)
 resect_module = importlib.import_module("resection.resect")
-cli_module = importlib.import_module("resection.cli")
 
 
 @pytest.fixture(params=["compiled", "numpy"])
@@ -25,7 +24,7 @@ def both_backends(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatc
     """
     if request.param == "compiled" and not compiled.available():
         pytest.skip(f"compiled backend not available: {compiled.reason()}")
-    for module, name in ((p3p_module, "p3p"), (p3p_module, "p3p_batch"), (resect_module, "resect")):
+    for module, name in ((solver, "p3p"), (solver, "p3p_batch"), (resect_module, "resect")):
         bound = functools.partial(getattr(module, name), backend=request.param)
         monkeypatch.setattr(resection, name, bound)
         # and where the runtime imported them itself (the CLI); resect passes its own

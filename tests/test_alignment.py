@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pytest
 import sympy as sp
@@ -12,9 +10,14 @@ from helpers import BACKWARD_CASES, HALF_TURNS, reprojection_angles, rotated_pro
 import resection
 from derivations import alignment
 from derivations import symbols as s
+from resection import P3POptions, solver
 from resection._generated import kernels as k
 from resection.bench import PROTOCOLS, matched_errors, poselib_protocol
 from resection.rotations import axis_angle_to_matrix
+
+#: The paper's route (eqs. 13–15), and the same without the 180° remedy and the triad rescue.
+CAYLEY = P3POptions(rotation="cayley")
+PLAIN_CAYLEY = P3POptions(rotation="cayley", half_turn_remedy=False, backward_tolerance=np.inf)
 
 
 def test_dual_basis_inverts_the_object_frame() -> None:
@@ -79,14 +82,12 @@ def test_kernel_inputs_are_the_derivation_symbols() -> None:
     assert not kern["normal_equations"].in_c and kern["alignment"].in_c
 
 
-def test_cayley_route_agrees_with_alignment(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The paper's eqs. 13–15 (numpy ROTATION = "cayley") and the alignment give the same
-    poses on the same λ: same solution sets, rotations and centres to rounding."""
+def test_cayley_route_agrees_with_alignment() -> None:
+    """The paper's eqs. 13–15 (``P3POptions(rotation="cayley")``) and the alignment give the
+    same poses on the same λ: same solution sets, rotations and centres to rounding."""
     prob = poselib_protocol(400, np.random.default_rng(5))
-    module = sys.modules["resection.p3p"]
     aligned = resection.p3p_batch(prob.image, prob.objects, 1.0, backend="numpy")
-    monkeypatch.setattr(module, "ROTATION", "cayley")
-    paper = resection.p3p_batch(prob.image, prob.objects, 1.0, backend="numpy")
+    paper = resection.p3p_batch(prob.image, prob.objects, 1.0, options=CAYLEY)
     assert np.array_equal(aligned.valid, paper.valid)
     assert aligned.valid.sum() >= 600  # about 1.7 solutions per problem
     v = aligned.valid
@@ -98,34 +99,31 @@ def test_cayley_route_agrees_with_alignment(monkeypatch: pytest.MonkeyPatch) -> 
     assert not np.isnan(matched_errors(paper, prob)).any()
 
 
-@pytest.mark.parametrize(
-    ("route", "rescue"),
-    [("alignment", "ORTHOGONALITY_TOLERANCE"), ("cayley", "BACKWARD_TOLERANCE")],
-)
-def test_near_collinear_points_need_the_triad(
-    route: str, rescue: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Near-collinear object points (numpy backend, each rotation route): with the triad of
-    eq. 6 behind the route, every returned pose reprojects; without it (its trigger at ∞) the
-    aligned R of some candidates is off orthogonality by ~1e-8 and poses that do not reproject
-    come out, while the Cayley route's backward-error gate rejects every pose."""
-    module = sys.modules["resection.p3p"]
-    monkeypatch.setattr(module, "ROTATION", route)
+def _reprojection_angles(image, objects, options: P3POptions) -> list[float]:
+    poses = resection.p3p(image, objects, 1.0, backend="numpy", options=options)
+    return [float(reprojection_angles(q.rotation, q.centre, image, objects).max()) for q in poses]
+
+
+def test_near_collinear_points_need_the_triad(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Near-collinear object points (numpy backend, alignment route): with the triad of eq. 6
+    behind it, every returned pose reprojects; without it (the solver's orthogonality trigger
+    at ∞, a constant of the solver, not an option) the aligned R of some candidates is off
+    orthogonality by ~1e-8 and poses that do not reproject come out."""
     image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
+    angles = _reprojection_angles(image, objects, P3POptions())
+    assert angles and max(angles) <= 1e-9
+    monkeypatch.setattr(solver, "ORTHOGONALITY_TOLERANCE", np.inf)
+    assert max(_reprojection_angles(image, objects, P3POptions())) > 1e-9
 
-    def angles() -> list[float]:
-        poses = resection.p3p(image, objects, 1.0, backend="numpy")
-        return [
-            float(reprojection_angles(q.rotation, q.centre, image, objects).max()) for q in poses
-        ]
 
-    assert angles() and max(angles()) <= 1e-9
-    monkeypatch.setattr(module, rescue, np.inf)
-    without = angles()
-    if route == "alignment":
-        assert max(without) > 1e-9
-    else:
-        assert without == []
+def test_near_collinear_points_cayley_route_needs_the_triad() -> None:
+    """The same points on the Cayley route: with the triad every pose reprojects; without it
+    (``backward_tolerance`` = ∞) the route's backward-error gate rejects every pose."""
+    image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
+    angles = _reprojection_angles(image, objects, CAYLEY)
+    assert angles and max(angles) <= 1e-9
+    plain = P3POptions(rotation="cayley", backward_tolerance=np.inf)
+    assert _reprojection_angles(image, objects, plain) == []
 
 
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
@@ -160,16 +158,15 @@ def test_accepting_on_the_step_alone_changes_nothing(monkeypatch: pytest.MonkeyP
     taken without a residual test (most candidates are: counted); with the residual test
     always (tolerance −1: not even a zero step is accepted) the solutions are the same (numpy
     backend, both protocols)."""
-    module = sys.modules["resection.p3p"]
-    real, taken = module._negligible, []
+    real, taken = solver._negligible, []
 
-    def spy(step, lams, tol=module.STEP_TOLERANCE):
+    def spy(step, lams, tol=solver.STEP_TOLERANCE):
         out = real(step, lams, tol)
-        if tol == module.ACCEPT_STEP_TOLERANCE:
+        if tol == solver.ACCEPT_STEP_TOLERANCE:
             taken.append(int(out.sum()))
         return out
 
-    monkeypatch.setattr(module, "_negligible", spy)
+    monkeypatch.setattr(solver, "_negligible", spy)
     for protocol in ("poselib", "aerial"):
         prob = PROTOCOLS[protocol](2000, np.random.default_rng(8))
         args = (prob.image, prob.objects, prob.camera_constant)
@@ -177,37 +174,32 @@ def test_accepting_on_the_step_alone_changes_nothing(monkeypatch: pytest.MonkeyP
         fast = resection.p3p_batch(*args, backend="numpy")
         assert sum(taken) > 2000  # the fast path is the common one
         with monkeypatch.context() as m:
-            m.setattr(module, "ACCEPT_STEP_TOLERANCE", -1.0)
+            m.setattr(solver, "ACCEPT_STEP_TOLERANCE", -1.0)
             slow = resection.p3p_batch(*args, backend="numpy")
         assert np.array_equal(fast.valid, slow.valid)
         assert np.abs(fast.rotation - slow.rotation).max() < 1e-9
 
 
-def test_unknown_rotation_route_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(sys.modules["resection.p3p"], "ROTATION", "cayly")
-    with pytest.raises(ValueError, match=r"^ROTATION: 'cayly' is not one of"):
-        resection.p3p_batch(np.zeros((1, 3, 2)), np.eye(3)[None], 1.0, backend="numpy")
+def test_unknown_rotation_route_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"^rotation: 'cayly' is not one of"):
+        P3POptions(rotation="cayly")
 
 
 @pytest.mark.parametrize("axis", list(HALF_TURNS))
-def test_cayley_route_exact_half_turn(axis: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cayley_route_exact_half_turn(axis: str) -> None:
     """The paper's route at an exact half turn (numpy backend): with the sign-matrix remedy every
     half turn is recovered to rounding; without the remedy and the triad rescue the oblique
     ones (axes xy, xyz) are lost — about the coordinate axes the plain route still works."""
-    module = sys.modules["resection.p3p"]
-    monkeypatch.setattr(module, "ROTATION", "cayley")
     r = HALF_TURNS[axis]
     image, objects, centre = rotated_problem(r)
 
-    def error() -> float:
-        got = resection.p3p(image, objects, 1.0, backend="numpy")
+    def error(options: P3POptions) -> float:
+        got = resection.p3p(image, objects, 1.0, options=options)
         err = [max(np.abs(q.rotation - r).max(), np.abs(q.centre - centre).max() / 5) for q in got]
         return min(err, default=np.inf)
 
-    assert error() < 1e-13, axis
-    monkeypatch.setattr(module, "HALF_TURN_REMEDY", False)
-    monkeypatch.setattr(module, "BACKWARD_TOLERANCE", np.inf)
+    assert error(CAYLEY) < 1e-13, axis
     if axis in ("xy", "xyz"):
-        assert not error() < 1e-6, axis
+        assert not error(PLAIN_CAYLEY) < 1e-6, axis
     else:
-        assert error() < 1e-13, axis
+        assert error(PLAIN_CAYLEY) < 1e-13, axis

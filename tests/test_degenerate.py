@@ -8,7 +8,6 @@ kept as regression tests)."""
 from __future__ import annotations
 
 import io
-import sys
 import warnings
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import pytest
 from helpers import BACKWARD_CASES, BASE_DEPTH, HALF_TURNS, reprojection_angles, rotated_problem
 
 import resection
-from resection import c_export, cli, rotations
+from resection import c_export, cli, rotations, solver
 from resection.pose import Pose
 
 #: every test here runs on both P3P backends (tests/conftest.py)
@@ -191,11 +190,13 @@ def test_the_backend_fixture_reaches_every_entry_point(
 ) -> None:
     """p3p, p3p_batch and resect (whose P3P step takes its own ``backend``) all run the
     fixture's backend: otherwise the "[numpy]" cases would test the compiled solver."""
-    p3p_module = sys.modules["resection.p3p"]
-    real, seen = p3p_module.resolve_backend, []
-    monkeypatch.setattr(
-        p3p_module, "resolve_backend", lambda name="auto": seen.append(real(name)) or real(name)
-    )
+    real, seen = solver.resolve_backend, []
+
+    def spy(name: str = "auto", **options: object) -> str:
+        seen.append(real(name, **options))
+        return seen[-1]
+
+    monkeypatch.setattr(solver, "resolve_backend", spy)
     resection.p3p(IMAGE, OBJECTS, 1.0)
     resection.p3p_batch(IMAGE[None], OBJECTS[None], 1.0)
     resection.resect(**RESECT)
@@ -605,8 +606,8 @@ def test_vertical_view_of_points_at_equal_depth() -> None:
 
 #: Views with points 1 and 2 at equal depth (λ1 = λ2) along a principal direction, found by
 #: tests/test_properties.py (regime "special"): (image, objects, true R); true X0 = 0, z = 1.
-#: PoseLib's p3p finds the true pose to < 1e-13 in each (test below). p3p lost it in all three
-#: (two solutions share u = λ2/λ1 = 1) until commit e78d400; kept as regression tests.
+#: PoseLib's p3p finds the true pose to < 1e-13 in each (test below). Two solutions share
+#: u = λ2/λ1 = 1 there, where the back-substitution of λ2 is 0/0: regression tests.
 EQUAL_DEPTH_CASES = {
     "vertical_third_point_at_principal_point": (
         [[-2.2150806436303583, 0.8820121600667765], [-1.9698146115799708, 0.49224436500118895],

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import mpmath as mp
@@ -15,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import resection
-from resection import rotations
+from resection import P3POptions, rotations
 from resection.bench import (
     Problems,
     aerial_protocol,
@@ -136,16 +135,14 @@ def test_rotation_accurate_near_half_turn(delta: float) -> None:
         assert err[0] < 5e-13, (delta, seed, err[0])
 
 
-def test_remedy_matters_near_half_turn(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_remedy_matters_near_half_turn() -> None:
     prob = half_turn_problem(1e-6, 0)
-    # the module's switches act on the numpy backend; the remedy belongs to the Cayley route
-    module = sys.modules["resection.p3p"]
-    monkeypatch.setattr(module, "ROTATION", "cayley")
-    res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")
+    args = (prob.image, prob.objects, prob.camera_constant)
+    # the remedy belongs to the Cayley route (numpy backend only)
+    res = resection.p3p_batch(*args, backend="numpy", options=P3POptions(rotation="cayley"))
     with_remedy = _found(prob, res)[1][0]
-    monkeypatch.setattr(module, "HALF_TURN_REMEDY", False)
-    monkeypatch.setattr(module, "BACKWARD_TOLERANCE", np.inf)  # no triad rescue either
-    res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend="numpy")
+    plain = P3POptions(rotation="cayley", half_turn_remedy=False, backward_tolerance=np.inf)
+    res = resection.p3p_batch(*args, backend="numpy", options=plain)  # no triad rescue either
     without = _found(prob, res)[1][0]
     assert with_remedy < 1e-13
     # the plain Cayley route loses digits near 180° (or the solution: NaN, also not <=)

@@ -37,15 +37,13 @@ equal to the solver's estimate and used if the solver has none.
 :func:`resection.resect`: residuals at the input's resolution, the true pose when the
 three-point core is recoverable.
 
-Where a solver has a known gap in a regime the test is ``xfail(strict=True)`` with the gap
-(:data:`KNOWN_GAPS`, now empty); everything else is enforced. Reproducible: ``derandomize=True``, no
+Every property is enforced in every regime. Reproducible: ``derandomize=True``, no
 example database, no shrinking (a failure prints the drawn parameters), ``MAX_EXAMPLES`` per
 test.
 """
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +53,7 @@ from hypothesis import strategies as st
 
 import resection
 from resection import c_export, rotations
+from resection import condition as condition_module
 
 EPS = np.finfo(float).eps
 MAX_EXAMPLES = 400
@@ -144,7 +143,7 @@ def sigma_min(p: Problem) -> float:
 
 #: The solver's own condition estimate (the function behind ``Pose.condition``); only compared
 #: with the stand-in here, never used to decide what the solver must find.
-SOLVER_CONDITION = sys.modules["resection.p3p"].condition
+SOLVER_CONDITION = condition_module.condition
 
 
 def condition(p: Problem) -> float:
@@ -300,42 +299,24 @@ def run_c(solve, p: Problem) -> None:
     check_solutions(p, rotation, centre, "C export")
 
 
-#: reason text per gap, for strict xfails (see KNOWN_GAPS)
-GAPS: dict[str, str] = {}
-#: (solver, regime) → gap that makes the property fail there (strict xfail: a fix shows up
-#: as XPASS and the mark must then be removed). Empty since commit 4f25235, which fixed the
-#: gaps these tests found (equal-depth double roots, backward error on near-collinear points
-#: and narrow fields of view).
-KNOWN_GAPS: dict[tuple[str, str], str] = {}
-REGIME_NAMES = ["general", "special", "narrow_fov", "near_collinear", "coplanar_rays"]
+REGIMES = ["general", "special", "narrow_fov", "near_collinear", "coplanar_rays"]
 
 
-def regimes(solver: str) -> list:
-    out = []
-    for regime in REGIME_NAMES:
-        key = KNOWN_GAPS.get((solver, regime))
-        marks = (
-            [pytest.mark.xfail(strict=True, reason=f"gap: {GAPS[key]}; reported")] if key else []
-        )
-        out.append(pytest.param(regime, marks=marks))
-    return out
-
-
-@pytest.mark.parametrize("regime", regimes("p3p"))
+@pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
 def test_p3p(regime: str, data) -> None:
     run_p3p(data.draw(problems(regime), label="problem"))
 
 
-@pytest.mark.parametrize("regime", regimes("p3p_batch"))
+@pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
 def test_p3p_batch(regime: str, data) -> None:
     run_batch(data.draw(problems(regime), label="problem"))
 
 
-@pytest.mark.parametrize("regime", regimes("c_export"))
+@pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
 def test_c_export(c_solve, regime: str, data) -> None:

@@ -7,7 +7,7 @@ the paper): object point = projection centre + λ · R · (x − x0, y − y0, �
 camera constant and R maps image-space vectors to object space.
 """
 
-from resection.p3p import P3PBatch, p3p, p3p_batch, resolve_backend  # P3P (issue 6)
+from resection.options import P3POptions
 from resection.pose import Pose
 from resection.rotations import (  # Cayley (eqs. 2–3), quaternion, ω-φ-κ, axis-angle
     axis_angle_to_matrix,
@@ -21,6 +21,7 @@ from resection.rotations import (  # Cayley (eqs. 2–3), quaternion, ω-φ-κ, 
     quaternion_to_cayley,
     quaternion_to_matrix,
 )
+from resection.solver import P3PBatch, p3p, p3p_batch, resolve_backend
 
 __version__ = "0.1.0"
 
@@ -37,8 +38,8 @@ __all__ += [
     "quaternion_to_cayley",
     "quaternion_to_matrix",
 ]
-__all__ += ["P3PBatch", "Pose", "p3p", "p3p_batch", "resolve_backend"]
-from resection.classical import Resection, resect_classical  # noqa: E402  (issue 8)
-from resection.resect import resect  # noqa: E402  (n-point resection, issue 8)
+__all__ += ["P3PBatch", "P3POptions", "Pose", "p3p", "p3p_batch", "resolve_backend"]
+from resection.classical import Resection, resect_classical  # noqa: E402
+from resection.resect import resect  # noqa: E402  (n-point resection)
 
 __all__ += ["Resection", "resect", "resect_classical"]

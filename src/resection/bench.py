@@ -42,8 +42,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from resection import c_export, compiled, rotations
-from resection.p3p import p3p, p3p_batch
 from resection.pose import AXIS_FLIP, from_camera_frame
+from resection.solver import p3p, p3p_batch
 
 Array = NDArray[np.float64]
 

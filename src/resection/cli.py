@@ -55,9 +55,9 @@ from typing import TextIO
 import numpy as np
 
 from resection import rotations
-from resection.p3p import p3p
 from resection.pose import Pose
 from resection.resect import resect
+from resection.solver import p3p
 
 EXIT_OK = 0
 EXIT_NO_SOLUTION = 1

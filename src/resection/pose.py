@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from resection import rotations
 from resection._validation import real_array
+from resection.condition import condition as _condition
 
 Array = NDArray[np.float64]
 
@@ -64,7 +65,7 @@ class Pose:
     access from ``problem``, the object points and camera constant it was solved from):
     1/σ_min of the Jacobian of the
     image tangents (x/z, y/z) with respect to (rotation increment in rad, centre increment in
-    units of the mean range), at this pose (:func:`resection.p3p.condition`). To first order
+    units of the mean range), at this pose (:func:`resection.condition.condition`). To first order
     a relative error η of the input moves the pose by ``condition · η`` — e.g. with float64
     data (η ≈ 1e-16 × (1 + coordinate offset / range)) the pose is recoverable to 1e-9 when
     ``condition · η ≤ 1e-9``. About 1–10 for a well-spread view; it grows without bound
@@ -82,9 +83,7 @@ class Pose:
         """See the class docstring (computed once, on first access: it costs an SVD)."""
         if self.problem is None:
             return None
-        from resection.p3p import condition  # (p3p imports this module)
-
-        return condition(self.rotation, self.centre, *self.problem)
+        return _condition(self.rotation, self.centre, *self.problem)
 
     @property
     def cayley(self) -> tuple[float, float, float] | None:

@@ -58,7 +58,8 @@ from resection.classical import (
     solve_normal,
     validate,
 )
-from resection.p3p import p3p_batch
+from resection.options import P3POptions
+from resection.solver import p3p_batch
 
 Array = NDArray[np.float64]
 
@@ -125,10 +126,15 @@ def _random_triples(n: int, count: int, rng: np.random.Generator) -> NDArray[np.
 
 
 def _candidates(
-    image: Array, objects: Array, z: float, triples: NDArray[np.int64], backend: str = "auto"
+    image: Array,
+    objects: Array,
+    z: float,
+    triples: NDArray[np.int64],
+    backend: str = "auto",
+    options: P3POptions | None = None,
 ) -> tuple[Array, Array]:
     """All valid P3P poses of the triples: rotations (m, 3, 3), centres (m, 3)."""
-    res = p3p_batch(image[triples], objects[triples], z, backend=backend)
+    res = p3p_batch(image[triples], objects[triples], z, backend=backend, options=options)
     return res.rotation[res.valid], res.centre[res.valid]
 
 
@@ -221,6 +227,7 @@ def resect(
     refine_pose: bool = True,
     max_iterations: int = MAX_ITERATIONS,
     backend: str = "auto",
+    options: P3POptions | None = None,
 ) -> Resection:
     """Space resection from n ≥ 4 points (route in the module docstring).
 
@@ -229,7 +236,8 @@ def resect(
     R image → object). ``ransac=True`` rejects blunders (``threshold`` in image units,
     default 0.001 z, and only with ``ransac=True``; ``ransac_iterations`` triples drawn with
     ``seed``). ``refine_pose=False`` returns the best direct (P3P) pose unrefined
-    (``iterations`` = 0). ``backend`` of the P3P step, as in :func:`resection.p3p_batch`.
+    (``iterations`` = 0). ``backend`` and ``options`` of the P3P step, as in
+    :func:`resection.p3p_batch`.
 
     Returns a :class:`~resection.classical.Resection` (``rotation``, ``centre``, ``scales``,
     ``residuals`` (n, 2) for all points, ``sigma0``, ``covariance``, ``iterations``,
@@ -252,7 +260,7 @@ def resect(
         draws = positive_int(ransac_iterations, "ransac_iterations")
         triples = _random_triples(n, draws, rng)
         triples = triples[triple_scores(image, objects, z, triples) > 0]
-        rots, cens = _candidates(image, objects, z, triples, backend)
+        rots, cens = _candidates(image, objects, z, triples, backend, options)
         if rots.shape[0] == 0:
             raise ValueError("image_points: no random triple gave a P3P pose")
         err = _errors(rots, cens, image, objects, z)
@@ -272,7 +280,7 @@ def resect(
         score = triple_scores(image, objects, z, triples)
         order = np.argsort(-score, kind="stable")
         best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
-        rots, cens = _candidates(image, objects, z, best_triples, backend)
+        rots, cens = _candidates(image, objects, z, best_triples, backend, options)
         err = _errors(rots, cens, image, objects, z) if rots.shape[0] else np.zeros((0, n))
         rms = np.sqrt(np.mean(err**2, axis=1)) if rots.shape[0] else np.zeros(0)
         if rots.shape[0] == 0 or not np.isfinite(rms.min()):

@@ -15,7 +15,8 @@ image-space vectors to object space. The formulas come from :mod:`resection._gen
    convergence), otherwise more steps while the residual is above
    :data:`CONVERGED_TOLERANCE`; candidates whose residual stays above
    :data:`RESIDUAL_TOLERANCE` are rejected;
-4. rotation (:data:`ROTATION` = "alignment", the route of the C solver too): eq. 6,
+4. rotation (``P3POptions.rotation`` = "alignment", the default and the C solver's route):
+   eq. 6,
    X_i − X_j = R(λ_i v_i − λ_j v_j), for two sides and their cross product gives R A = B,
    A = [d1 d2 d1×d2] on the camera side, B = [D1 D2 D1×D2] on the object side, hence
    R = Σ_k m_k d_kᵀ with m_k the rows of B⁻¹ (:mod:`derivations.alignment`; B⁻¹ once per
@@ -39,7 +40,8 @@ image-space vectors to object space. The formulas come from :mod:`resection._gen
    slivers: side lengths satisfying eq. 12 to rounding fix the height of a sliver triangle
    only to √ε, so such λ can be rejected);
 
-The paper's route (``ROTATION = "cayley"``, numpy backend only; notebook 06 compares the two):
+The paper's route (``P3POptions(rotation="cayley")``, numpy backend only; notebook 06 compares
+the two):
 the normal equations of eq. 13 solved for the Cayley parameters (a, b, c),
 R = (I − S)⁻¹(I + S). **180° remedy**: (a, b, c) = tan(θ/2)·n is ill-conditioned as the
 rotation angle θ → 180° (the normal matrix becomes singular along the axis). For each of
@@ -52,15 +54,19 @@ k = argmax |s_k|. Where the first normal matrix is (nearly) singular — κ = 27
 below :data:`KAPPA_LIMIT`, or a non-finite solve; at an exact half turn s itself is then
 meaningless — all three Q_k are solved and the best-conditioned is kept. R = Q_k R' and
 X0 = Q_k X0' are undone exactly (sign flips). The normal matrix squares the conditioning of
-the rotation problem, so where the backward error exceeds :data:`BACKWARD_TOLERANCE` the
+the rotation problem, so where the backward error exceeds ``P3POptions.backward_tolerance`` the
 triad of step 6 is tried and kept if its backward error is smaller.
 
 7. condition (:func:`p3p` only): ``Pose.condition`` = 1/σ_min(J), J the 6×6 Jacobian of the
    six image tangents (x/z, y/z) with respect to a rotation increment (rad) and the centre
-   increment in units of the mean range, at the solution (:func:`condition`, from the
-   generated collinearity kernel of eq. 1). It is infinite on the danger cylinder (a double
-   root of eq. 12) and for collinear points; relative image errors η move the pose by about
-   ``condition · η`` (first order).
+   increment in units of the mean range, at the solution
+   (:func:`resection.condition.condition`, from the generated collinearity kernel of eq. 1).
+   It is infinite on the danger cylinder (a double root of eq. 12) and for collinear points;
+   relative image errors η move the pose by about ``condition · η`` (first order).
+
+The driver runs these as stages, one function each, under the same names as the C driver's:
+:func:`_normalise` (1), :func:`_candidates` (2), :func:`_polish` (3), :func:`_rotation` (4–6)
+and :func:`_collect` (duplicates removed, solutions ranked, normalisation undone).
 
 Where the back-substitution of λ2 fails (0/0: two solutions share the root v, e.g. points at
 equal depth) or is ill-conditioned (two roots v closer than :data:`TWIN`, relative: a
@@ -87,7 +93,7 @@ from numpy.typing import ArrayLike, NDArray
 from resection import compiled
 from resection._generated import kernels as k
 from resection._validation import finite_array, positive_int, real_array
-from resection.classical import collinearity
+from resection.options import P3POptions, resolve
 from resection.pose import Pose
 from resection.quartic import quartic_roots
 
@@ -108,16 +114,9 @@ RESIDUAL_TOLERANCE = 1e-8
 #: relative to λ (1-norms) is converged without a residual test: Newton converges
 #: quadratically there, so the error after the step is of the order of its square.
 ACCEPT_STEP_TOLERANCE = 1e-9
-#: Rotation route: "alignment" (eq. 6 aligned, :mod:`derivations.alignment`; the C solver's
-#: route) or "cayley" (the paper's eqs. 13–15 with the 180° remedy; numpy backend only).
-ROTATION = "alignment"
-ROTATIONS = ("alignment", "cayley")
 #: An aligned R whose orthogonality defect Σ_{i≤j} |(R Rᵀ − I)_ij| exceeds this is replaced by the
 #: triad of eq. 6 (:func:`_triad`), kept only if its backward error is below BACKWARD_LIMIT.
 ORTHOGONALITY_TOLERANCE = 1e-12
-#: Cayley route: backward error (rad, see :func:`_backward`) above which the rotation of
-#: eq. 13 is replaced by the triad of eq. 6 (:func:`_triad`) where that agrees better.
-BACKWARD_TOLERANCE = 1e-12
 #: A candidate whose backward error stays above this (rad) is rejected: every returned pose
 #: reprojects onto the input (the rest is the input's own rounding at large offsets).
 BACKWARD_LIMIT = 1e-10
@@ -130,8 +129,6 @@ TWIN = 1e-4
 PARALLEL = 16 * np.finfo(float).eps
 #: Cayley route: |(a, b, c)|² above which the object frame is re-solved (angle > 120°).
 CAYLEY_LIMIT = 3.0
-#: Cayley route: switch for the 180° remedy (off only to demonstrate what it fixes).
-HALF_TURN_REMEDY = True
 #: κ = 27 det N / (tr N)³ of the normal matrix below which all three Q_k frames are tried and
 #: the best-conditioned one is kept.
 KAPPA_LIMIT = 1e-6
@@ -184,28 +181,6 @@ SLOTS = 16
 
 #: Problems per vectorised block (keeps the temporaries in cache).
 BLOCK = 4096
-
-
-def _solve(image: Array, objects: Array, z: Array) -> P3PBatch:
-    """Solve in blocks of :data:`BLOCK` problems (see :func:`_solve_block`)."""
-    if ROTATION not in ROTATIONS:
-        raise ValueError(f"ROTATION: {ROTATION!r} is not one of {ROTATIONS}")
-    n = image.shape[0]
-    out = P3PBatch(
-        np.zeros((n, 4, 3, 3)),
-        np.zeros((n, 4, 3)),
-        np.zeros((n, 4, 3)),
-        np.zeros((n, 4), dtype=bool),
-    )
-    for i in range(0, n, BLOCK):
-        j = min(i + BLOCK, n)
-        _solve_block(
-            image[i:j],
-            objects[i:j],
-            z[i:j],
-            P3PBatch(out.rotation[i:j], out.centre[i:j], out.scales[i:j], out.valid[i:j]),
-        )
-    return out
 
 
 def _all_finite(*arrays: Array) -> NDArray[np.bool_]:
@@ -369,275 +344,415 @@ def _centres(obj: Array, im: list[Array], lam: tuple[Array, ...], r: list[Array]
     return list(k.point_centres(*r, *lam, *im, np.ones_like(lam[0]), *pts))
 
 
-def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
-    """Core solver on validated arrays, written into ``out`` (zeros on entry).
+@dataclass(frozen=True)
+class _Block:
+    """A block of problems after :func:`_normalise`: image vectors (x/z, y/z, −1), object
+    points centred and scaled to unit largest offset, and eq. 12's coefficients."""
 
-    image (N,3,2) reduced image coordinates, objects (N,3,3), z (N,).
-    """
+    inv_z: Array  # (n,) 1/z
+    centroid: Array  # (n, 3) of the object points
+    scale: Array  # (n,) their largest offset from it (1 where that is 0 or not finite)
+    usable: NDArray[np.bool_]  # (n,) the scale is positive and finite
+    obj: Array  # (n, 3, 3) normalised object points
+    im: list[Array]  # 6 columns x_i/z, y_i/z
+    diff: list[Array]  # 9 columns of the object differences of eq. 7
+    gram: list[Array]  # eq. 12: Gram entries and squared distances (k.scale_system)
+
+
+@dataclass(frozen=True)
+class _Candidates:
+    """Start values for eq. 12, one per candidate: problem ``prob``, candidate slot ``slot``
+    (see :data:`SLOTS`), eq. 12's coefficients ``gram``, ``lams`` (λ1, λ2, λ3), ``alive``,
+    and ``near`` (near a double root: converged only once the Newton step is negligible)."""
+
+    prob: NDArray[np.int64]
+    slot: NDArray[np.int64]
+    gram: list[Array]
+    lams: list[Array]
+    alive: NDArray[np.bool_]
+    near: NDArray[np.bool_]
+
+
+def _solve(image: Array, objects: Array, z: Array, options: P3POptions) -> P3PBatch:
+    """Solve in blocks of :data:`BLOCK` problems (see :func:`_solve_block`)."""
     n = image.shape[0]
-    with np.errstate(all="ignore"):  # (overflowing rows are caught by ok_problem)
-        inv_z = 1.0 / z  # one reciprocal, as in C
-        img = image * inv_z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
-        # each third first, as in C: no overflow at 1e308
-        centroid = (objects * (1.0 / 3.0)).sum(axis=1)
-        centred = objects - centroid[:, None]
-        # unit largest offset (no squares: none overflow at 1e200 or underflow at 1e-200)
-        scale = np.abs(centred).max(axis=(1, 2))
-        ok_problem = (scale > 0) & np.isfinite(scale)
-        scale = np.where(ok_problem, scale, 1.0)
-        obj = centred * (1.0 / scale)[:, None, None]  # one reciprocal, as in C
-        # per-candidate columns are gathered once from these (component arrays, no stacking)
-        im_cols = [img[:, i, c] for i in range(3) for c in range(2)]
-        diff_cols = [obj[:, i, c] - obj[:, j, c] for i, j in PAIRS for c in range(3)]  # eq. 7
-    one = np.ones(n)
+    out = P3PBatch(
+        np.zeros((n, 4, 3, 3)),
+        np.zeros((n, 4, 3)),
+        np.zeros((n, 4, 3)),
+        np.zeros((n, 4), dtype=bool),
+    )
+    for i in range(0, n, BLOCK):
+        j = min(i + BLOCK, n)
+        _solve_block(
+            image[i:j],
+            objects[i:j],
+            z[i:j],
+            P3PBatch(out.rotation[i:j], out.centre[i:j], out.scales[i:j], out.valid[i:j]),
+            options,
+        )
+    return out
 
-    with np.errstate(all="ignore"):
-        gd = k.scale_system(*im_cols, one, *diff_cols)
-        u, ok = quartic_roots(*k.eliminant(*gd))
-        ok &= (u > 0) & ok_problem[:, None]
-        # near-double roots (two solutions sharing v, e.g. λ1 = λ3): the linear
-        # back-substitution of the fallback factor is 0/0 there; treated as failed below
-        du = np.abs(u[:, :, None] - u[:, None, :])
-        twin = (du <= TWIN * np.abs(u)[:, :, None]) & ok[:, None, :] & ~np.eye(4, dtype=bool)
-        twin = twin.any(axis=-1) & ok
-        prob, slot = np.nonzero(ok)
-        g = [v[prob] for v in gd]
-        lams = list(k.back_substitution(*g, u[prob, slot]))
-        other = 3 - FB  # the factor given by the root itself (with λ1)
-        alive = _all_finite(lams[0], lams[other]) & (lams[0] > 0) & (lams[other] > 0)
-        lams[0], lams[other] = (np.where(alive, lams[i], 1.0) for i in (0, other))
-        # a negative factor that satisfies eq. 12 is a real but non-physical solution: dropped
-        # (the fallback below would restart Newton from a point that is no solution)
-        neg = np.nonzero(alive & np.isfinite(lams[FB]) & ~(lams[FB] > 0) & ~twin[prob, slot])[0]
-        if neg.size:
-            solved = residual([v[neg] for v in g], *(v[neg] for v in lams)) <= RESIDUAL_TOLERANCE
-            alive[neg[solved]] = False
-        bad = np.nonzero((~(np.isfinite(lams[FB]) & (lams[FB] > 0)) | twin[prob, slot]) & alive)[0]
-        if bad.size:
-            # the back-substitution failed (0/0 where two solutions share the root, e.g. two
-            # points at equal depth): λ_k from eq. 12 for its pair with λ1, and when both roots
-            # are positive, both become candidates (the second in slot + 4)
-            gb = [v[bad] for v in g]
-            mid, rad2 = k.fallback_scale(*gb, lams[0][bad])
-            root = np.sqrt(np.maximum(rad2, 0.0))
-            lo, hi = mid - root, mid + root
-            lams[FB] = lams[FB].copy()
-            cur = lams[FB][bad]
-            failed = ~(np.isfinite(cur) & (cur > 0))
-            # a failed back-substitution is replaced; at a near-double root it is kept and
-            # the root farther from it is added
-            lams[FB][bad] = np.where(failed, np.where(lo > 0, lo, hi), cur)
-            far = np.where(np.abs(hi - cur) >= np.abs(lo - cur), hi, lo)
-            value = np.where(failed, hi, far)
-            pick = np.where(failed, (lo > 0) & (hi > 0), value > 0) & (root > 0)
-            two = bad[pick]
-            if two.size:
-                prob = np.concatenate([prob, prob[two]])
-                slot = np.concatenate([slot, slot[two] + 4])
-                g = [np.concatenate([v, v[two]]) for v in g]
-                extra = [v[two].copy() for v in lams]
-                extra[FB] = value[pick]
-                lams = [np.concatenate([v, e]) for v, e in zip(lams, extra, strict=True)]
-                alive = np.concatenate([alive, alive[two]])
 
-        def polish(g, l1, l2, l3, near, alive):
-            """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual; 0 if accepted)."""
-            start = (l1, l2, l3)
-            settled = ~near
-            for _ in range(NEWTON_STEPS):
-                s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
-                fine = _all_finite(s1, s2, s3)
-                l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
-                settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
-            # away from a double root a negligible last step means converged (quadratic
-            # convergence; see ACCEPT_STEP_TOLERANCE): no residual test, as in C
-            accepted = ~near & _negligible((s1, s2, s3), (l1, l2, l3), ACCEPT_STEP_TOLERANCE)
+def _solve_block(
+    image: Array, objects: Array, z: Array, out: P3PBatch, options: P3POptions
+) -> None:
+    """Core solver on validated arrays, written into ``out`` (zeros on entry): the stages of
+    the module docstring. image (N,3,2) reduced image coordinates, objects (N,3,3), z (N,)."""
+    with np.errstate(all="ignore"):  # (overflowing rows are caught by _Block.usable)
+        blk = _normalise(image, objects, z)
+        prob, slot, lams = _polish(_candidates(blk))
+        r, mean, alive = _rotation(blk, prob, lams, options)
+    _collect(blk, prob, slot, lams, r, mean, alive, out)
 
-            res = residual(g, l1, l2, l3)
-            slow = np.nonzero(alive & ~accepted & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
-            if slow.size:  # poor starts, near-double roots: more steps for those only
-                gs = [v[slow] for v in g]
-                s_l = [l1[slow], l2[slow], l3[slow]]
-                r_s = res[slow]
-                # the back-substitution of the fallback factor λ_k is ill-conditioned where its
-                # denominator vanishes: restart from the other two start values and the better
-                # root λ_k of eq. 12 for its pair with λ1, if that is better
-                b = [v[slow] for v in start]
-                b[FB] = s_l[FB]
-                b[FB], r_b = _better_fallback(gs, b, r_s)
-                better = r_b < r_s
-                s_l = [np.where(better, new, old) for new, old in zip(b, s_l, strict=True)]
-                r_s = np.where(better, r_b, r_s)
-                near_s, set_s = near[slow], settled[slow]
-                act = np.arange(slow.size)  # the active set shrinks as candidates converge
-                for _ in range(EXTRA_NEWTON_STEPS):
-                    act = act[~((r_s[act] <= CONVERGED_TOLERANCE) & set_s[act])]
-                    if act.size == 0:
-                        break
-                    ga = [v[act] for v in gs]
-                    la = [v[act] for v in s_l]
-                    s1, s2, s3 = k.newton_step(*ga, *la)
-                    fine = _all_finite(s1, s2, s3)
-                    la = [np.where(fine, v - dv, v) for v, dv in zip(la, (s1, s2, s3), strict=True)]
-                    for v, nv in zip(s_l, la, strict=True):
-                        v[act] = nv
-                    set_s[act] = ~near_s[act] | _negligible((s1, s2, s3), la)
-                    r_s[act] = residual(ga, *la)
-                l1[slow], l2[slow], l3[slow] = s_l
-                res[slow] = r_s
-            return l1, l2, l3, np.where(accepted, 0.0, res)
 
-        def physical(l1, l2, l3, res, alive):
-            """Converged, finite, positive, and no object point (nearly) at the centre."""
-            alive = alive & (res <= RESIDUAL_TOLERANCE)
-            alive &= _all_finite(l1, l2, l3) & (l1 > 0) & (l2 > 0) & (l3 > 0)
-            # an object point (nearly) at the projection centre is not imaged: not a solution
-            return alive & (
-                np.minimum(np.minimum(l1, l2), l3)
-                > MIN_SCALE_RATIO * np.maximum(np.maximum(l1, l2), l3)
-            )
+def _normalise(image: Array, objects: Array, z: Array) -> _Block:
+    """Step 1: z = 1, object points centred and scaled to unit largest offset, and eq. 12's
+    coefficients (similarity-invariant problem: only the conditioning changes)."""
+    inv_z = 1.0 / z  # one reciprocal, as in C
+    img = image * inv_z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
+    # each third first, as in C: no overflow at 1e308
+    centroid = (objects * (1.0 / 3.0)).sum(axis=1)
+    centred = objects - centroid[:, None]
+    # unit largest offset (no squares: none overflow at 1e200 or underflow at 1e-200)
+    scale = np.abs(centred).max(axis=(1, 2))
+    usable = (scale > 0) & np.isfinite(scale)
+    scale = np.where(usable, scale, 1.0)
+    obj = centred * (1.0 / scale)[:, None, None]  # one reciprocal, as in C
+    # per-candidate columns are gathered once from these (component arrays, no stacking)
+    im = [img[:, i, c] for i in range(3) for c in range(2)]
+    diff = [obj[:, i, c] - obj[:, j, c] for i, j in PAIRS for c in range(3)]  # eq. 7
+    gram = list(k.scale_system(*im, np.ones(image.shape[0]), *diff))
+    return _Block(inv_z, centroid, scale, usable, obj, im, diff, gram)
 
-        l1, l2, l3 = lams
-        # near a double root (twin roots, and the second candidates of the fallback) a small
-        # residual hides a large error, the residual being quadratic in it there: such
-        # candidates are converged only once the Newton step is negligible as well
-        near = (slot >= 4) | twin[prob, slot % 4]  # (slot + 4: a fallback's second root)
-        l1, l2, l3, res = polish(g, l1, l2, l3, near, alive)
-        alive = physical(l1, l2, l3, res, alive)
-        # two solutions close to one double root (their λ differ by ~√ε of the root) can both
-        # be missed by Newton from the twin starts, which then reach one of them twice: from a
-        # converged near candidate also start at the second root along J's null direction
-        # (see _second_root), slot + 8; duplicates are removed at the end
-        mir = np.nonzero(alive & near)[0]
-        if mir.size:
-            gm = [v[mir] for v in g]
-            lm, ok_m = _second_root(gm, [l1[mir], l2[mir], l3[mir]])
-            m1, m2, m3, res_m = polish(gm, *lm, np.ones(mir.size, bool), ok_m)
-            ok_m = physical(m1, m2, m3, res_m, ok_m)
-            prob, slot = np.concatenate([prob, prob[mir]]), np.concatenate([slot, slot[mir] + 8])
-            l1, l2, l3 = (np.concatenate(pair) for pair in ((l1, m1), (l2, m2), (l3, m3)))
-            alive = np.concatenate([alive, ok_m])
-        # only the surviving candidates go on to the rotation
-        keep = np.nonzero(alive)[0]
-        prob, slot, l1, l2, l3 = prob[keep], slot[keep], l1[keep], l2[keep], l3[keep]
-        m = keep.size
-        alive = np.ones(m, dtype=bool)
 
-        im = [v[prob] for v in im_cols]
-        dc = [v[prob] for v in diff_cols]
-        onem = np.ones(m)
+def _candidates(blk: _Block) -> _Candidates:
+    """Step 2: eq. 12 → Grunert's eliminant → its real roots v → λ by back-substitution; a
+    failed or ill-conditioned back-substitution of the fallback factor is replaced by eq. 12
+    for its pair with λ1 (:func:`_fallback_candidates`)."""
+    u, ok = quartic_roots(*k.eliminant(*blk.gram))
+    ok &= (u > 0) & blk.usable[:, None]
+    # near-double roots (two solutions sharing v, e.g. λ1 = λ3): the linear
+    # back-substitution of the fallback factor is 0/0 there; treated as failed below
+    du = np.abs(u[:, :, None] - u[:, None, :])
+    twin = (du <= TWIN * np.abs(u)[:, :, None]) & ok[:, None, :] & ~np.eye(4, dtype=bool)
+    twin = twin.any(axis=-1) & ok
+    prob, slot = np.nonzero(ok)
+    g = [v[prob] for v in blk.gram]
+    lams = list(k.back_substitution(*g, u[prob, slot]))
+    other = 3 - FB  # the factor given by the root itself (with λ1)
+    alive = _all_finite(lams[0], lams[other]) & (lams[0] > 0) & (lams[other] > 0)
+    lams[0], lams[other] = (np.where(alive, lams[i], 1.0) for i in (0, other))
+    # a negative factor that satisfies eq. 12 is a real but non-physical solution: dropped
+    # (the fallback below would restart Newton from a point that is no solution)
+    neg = np.nonzero(alive & np.isfinite(lams[FB]) & ~(lams[FB] > 0) & ~twin[prob, slot])[0]
+    if neg.size:
+        solved = residual([v[neg] for v in g], *(v[neg] for v in lams)) <= RESIDUAL_TOLERANCE
+        alive[neg[solved]] = False
+    bad = np.nonzero((~(np.isfinite(lams[FB]) & (lams[FB] > 0)) | twin[prob, slot]) & alive)[0]
+    if bad.size:
+        prob, slot, g, lams, alive = _fallback_candidates(prob, slot, g, lams, alive, bad)
+    # near a double root (twin roots, and the second candidates of the fallback) a small
+    # residual hides a large error, the residual being quadratic in it there
+    near = (slot >= 4) | twin[prob, slot % 4]  # (slot + 4: a fallback's second root)
+    return _Candidates(prob, slot, g, lams, alive, near)
 
-        if ROTATION == "alignment":
-            # R and X0 by aligning the triangles of eq. 6 (derivations.alignment): B⁻¹ of the
-            # object sides D1 = X12, D2 = X31 and the mean object point once per problem
-            dual = k.object_dual_basis(*diff_cols[0:3], *diff_cols[6:9])
-            omean = [
-                (obj[:, 0, c_] + obj[:, 1, c_] + obj[:, 2, c_]) * (1.0 / 3.0) for c_ in range(3)
-            ]
-            r = list(k.alignment(*(v[prob] for v in dual), l1, l2, l3, *im, onem))
-            r, defect = _orthonormalise(r)
-            mean = list(k.mean_centre(*r, *(v[prob] for v in omean), l1, l2, l3, *im, onem))
-            # Rᵀ maps the object sides onto the camera sides exactly, so R d_k = (I + E) D_k:
-            # a large defect E means λ that eq. 12 fixes poorly or a near-degenerate object
-            # triangle; one step does not make such an R a rotation, and its centres agree
-            # whether it is one or not: the triad of eq. 6 instead (orthogonal by
-            # construction), kept only if it reprojects (_backward)
-            fix = np.nonzero(~(defect <= ORTHOGONALITY_TOLERANCE))[0]
-            if fix.size:
-                o_f, im_f = obj[prob[fix]], [v[fix] for v in im]
-                lam_f = (l1[fix], l2[fix], l3[fix])
-                ranges = [
-                    lam_f[i] * np.sqrt(im_f[2 * i] ** 2 + im_f[2 * i + 1] ** 2 + 1.0)
-                    for i in range(3)
-                ]
-                r_t, cen_t = _triad(o_f, im_f, lam_f)
-                mean_t, dev_t = _backward(cen_t, ranges)
-                for old, new in zip(r + mean, r_t + mean_t, strict=True):
-                    old[fix] = new
-                alive[fix] &= dev_t <= BACKWARD_LIMIT
-        else:  # the paper's route, eqs. 13–15, with the 180° remedy
-            dsum = (gd[6] + gd[7] + gd[8])[prob]  # data scale of N (sum of squared distances)
 
-            def cayley(q1, q2, q3, rows=None):
-                sel = (lambda v: v) if rows is None else (lambda v: v[rows])
-                flipped = [sel(d) * q for d, q in zip(dc, (q1, q2, q3) * 3, strict=True)]
-                lam = (sel(l1), sel(l2), sel(l3))
-                nm = k.normal_equations(*map(sel, im), sel(onem), *flipped, *lam)
-                a_, b_, c_, det = k.cayley_parameters(*nm)
-                # conditioning: κ = 27 det N / (tr N)³ ∈ [0, 1], and 0 where N itself vanishes
-                # relative to the data scale (then κ is rounding noise)
-                tr = nm[0] + nm[3] + nm[5]
-                kappa = np.where(tr > VANISHING * sel(dsum), 27.0 * det / (tr * tr * tr), 0.0)
-                return a_, b_, c_, kappa
+def _fallback_candidates(prob, slot, g, lams, alive, bad):
+    """The fallback factor λ_k of the candidates ``bad`` from eq. 12 for its pair with λ1.
 
-            a, b, c, kappa = cayley(1.0, 1.0, 1.0)  # first solve in the given object frame
-            lost = (~(kappa >= KAPPA_LIMIT) | ~_all_finite(a, b, c)) & HALF_TURN_REMEDY
-            redo = ~(a * a + b * b + c * c <= CAYLEY_LIMIT) & ~lost & HALF_TURN_REMEDY
-            aa, bb, cc = np.abs(a), np.abs(b), np.abs(c)
-            which = np.where(
-                redo, np.where((aa >= bb) & (aa >= cc), 1, np.where(bb >= cc, 2, 3)), 0
-            )
-            if np.any(redo):  # 180° remedy: re-solve those in the frame Q_k X
-                ri = np.nonzero(redo)[0]
-                q = SIGNS[which[ri]]
-                ar, br, cr, _ = cayley(q[:, 0], q[:, 1], q[:, 2], rows=ri)
-                a, b, c = a.copy(), b.copy(), c.copy()
-                a[ri], b[ri], c[ri] = ar, br, cr
-            if np.any(lost):  # (nearly) singular normal matrix: every Q_k, best-conditioned wins
-                li = np.nonzero(lost)[0]
-                best = np.full(li.size, -1.0)
-                al, bl, cl, wl = a[li], b[li], c[li], which[li]
-                for kk in (1, 2, 3):
-                    ak, bk, ck, kap = cayley(*SIGNS[kk], rows=li)
-                    better = (kap > best) & _all_finite(ak, bk, ck)
-                    best = np.where(better, kap, best)
-                    al, bl, cl = (
-                        np.where(better, n_, o_) for n_, o_ in ((ak, al), (bk, bl), (ck, cl))
-                    )
-                    wl = np.where(better, kk, wl)
-                a, b, c, which = a.copy(), b.copy(), c.copy(), which.copy()
-                a[li], b[li], c[li], which[li] = al, bl, cl, wl
-            fin = _all_finite(a, b, c)
-            alive &= fin
-            a, b, c = (np.where(fin, v, 0.0) for v in (a, b, c))
-            q = SIGNS[which]
-            # R' and the per-point centres in the frame Q X (eq. 16), then undone:
-            # R = Q R', X0 = Q X0'
-            pts = [obj[prob, i, c_] * q[:, c_] for i in range(3) for c_ in range(3)]
-            po = k.pose(a, b, c, l1, l2, l3, *pts, *im, onem)
-            r = [po[3 * row + col] * q[:, row] for row in range(3) for col in range(3)]
-            cen = [po[9 + 3 * i + c_] * q[:, c_] for i in range(3) for c_ in range(3)]
-            ranges = [
-                lam * np.sqrt(im[2 * i] ** 2 + im[2 * i + 1] ** 2 + 1.0)
-                for i, lam in enumerate((l1, l2, l3))
-            ]  # |λ_i v_i|
-            mean, dev = _backward(cen, ranges)
-            # backward-error check: for an exact pose the three per-point centres of eq. 16 agree
-            # to rounding; where they do not (ill-conditioned normal matrix of eq. 13, e.g.
-            # near-collinear points), R is re-derived from eq. 6 by the triad (see _triad)
-            fix = np.nonzero(~(dev <= BACKWARD_TOLERANCE) & alive)[0]
-            if fix.size:
-                r_t, cen_t = _triad(
-                    obj[prob[fix]], [v[fix] for v in im], (l1[fix], l2[fix], l3[fix])
-                )
-                mean_t, dev_t = _backward(cen_t, [v[fix] for v in ranges])
-                better = dev_t < dev[fix]
-                rows = fix[better]
-                for old, new in zip(r + mean, r_t + mean_t, strict=True):
-                    old[rows] = new[better]
-                dev[rows] = dev_t[better]
-            alive &= dev <= BACKWARD_LIMIT
-        alive &= _all_finite(*r, *mean)
+    Where the back-substitution failed (0/0 where two solutions share the root, e.g. two
+    points at equal depth) it is replaced, and when both roots are positive both become
+    candidates (the second in slot + 4); at a near-double root it is kept and the root
+    farther from it is added. Returns (prob, slot, g, lams, alive), extended.
+    """
+    gb = [v[bad] for v in g]
+    mid, rad2 = k.fallback_scale(*gb, lams[0][bad])
+    root = np.sqrt(np.maximum(rad2, 0.0))
+    lo, hi = mid - root, mid + root
+    lams = list(lams)
+    lams[FB] = lams[FB].copy()
+    cur = lams[FB][bad]
+    failed = ~(np.isfinite(cur) & (cur > 0))
+    lams[FB][bad] = np.where(failed, np.where(lo > 0, lo, hi), cur)
+    far = np.where(np.abs(hi - cur) >= np.abs(lo - cur), hi, lo)
+    value = np.where(failed, hi, far)
+    pick = np.where(failed, (lo > 0) & (hi > 0), value > 0) & (root > 0)
+    two = bad[pick]
+    if two.size:
+        prob = np.concatenate([prob, prob[two]])
+        slot = np.concatenate([slot, slot[two] + 4])
+        g = [np.concatenate([v, v[two]]) for v in g]
+        extra = [v[two].copy() for v in lams]
+        extra[FB] = value[pick]
+        lams = [np.concatenate([v, e]) for v, e in zip(lams, extra, strict=True)]
+        alive = np.concatenate([alive, alive[two]])
+    return prob, slot, g, lams, alive
 
-    # scatter: scale factors per slot, duplicates removed, then rank by λ1 (stable in slot)
+
+def _polish(c: _Candidates) -> tuple[NDArray[np.int64], NDArray[np.int64], list[Array]]:
+    """Step 3: Newton on eq. 12 from every candidate (:func:`_newton`), the physical ones kept
+    (:func:`_physical`), plus the second root near each converged near candidate.
+
+    Two solutions close to one double root (their λ differ by ~√ε of the root) can both be
+    missed by Newton from the twin starts, which then reach one of them twice: from a
+    converged near candidate also start at the second root along J's null direction (see
+    :func:`_second_root`), slot + 8; duplicates are removed in :func:`_collect`. Returns the
+    surviving candidates' (prob, slot, [λ1, λ2, λ3]).
+    """
+    l1, l2, l3, res = _newton(c.gram, *c.lams, c.near, c.alive)
+    alive = _physical(l1, l2, l3, res, c.alive)
+    prob, slot = c.prob, c.slot
+    mir = np.nonzero(alive & c.near)[0]
+    if mir.size:
+        gm = [v[mir] for v in c.gram]
+        lm, ok_m = _second_root(gm, [l1[mir], l2[mir], l3[mir]])
+        m1, m2, m3, res_m = _newton(gm, *lm, np.ones(mir.size, bool), ok_m)
+        ok_m = _physical(m1, m2, m3, res_m, ok_m)
+        prob, slot = np.concatenate([prob, prob[mir]]), np.concatenate([slot, slot[mir] + 8])
+        l1, l2, l3 = (np.concatenate(pair) for pair in ((l1, m1), (l2, m2), (l3, m3)))
+        alive = np.concatenate([alive, ok_m])
+    # only the surviving candidates go on to the rotation
+    keep = np.nonzero(alive)[0]
+    return prob[keep], slot[keep], [l1[keep], l2[keep], l3[keep]]
+
+
+def _newton(g: list[Array], l1: Array, l2: Array, l3: Array, near: Array, alive: Array):
+    """Newton on eq. 12 from (l1, l2, l3): (λ1, λ2, λ3, residual; 0 if accepted).
+
+    :data:`NEWTON_STEPS` steps for all; away from a double root a negligible last step means
+    converged (quadratic convergence; see :data:`ACCEPT_STEP_TOLERANCE`): no residual test,
+    as in C. The rest, if not converged, continue in :func:`_more_steps`.
+    """
+    start = (l1, l2, l3)
+    settled = ~near
+    for _ in range(NEWTON_STEPS):
+        s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
+        fine = _all_finite(s1, s2, s3)
+        l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
+        settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
+    accepted = ~near & _negligible((s1, s2, s3), (l1, l2, l3), ACCEPT_STEP_TOLERANCE)
+    res = residual(g, l1, l2, l3)
+    slow = np.nonzero(alive & ~accepted & ~((res <= CONVERGED_TOLERANCE) & settled))[0]
+    if slow.size:  # poor starts, near-double roots: more steps for those only
+        l1[slow], l2[slow], l3[slow], res[slow] = _more_steps(
+            [v[slow] for v in g],
+            [v[slow] for v in start],
+            [l1[slow], l2[slow], l3[slow]],
+            res[slow],
+            near[slow],
+            settled[slow],
+        )
+    return l1, l2, l3, np.where(accepted, 0.0, res)
+
+
+def _more_steps(gs, start, lams, res, near, settled):
+    """Up to :data:`EXTRA_NEWTON_STEPS` further Newton steps for the slow candidates, from
+    ``lams`` or, where better, a restart (:func:`_better_fallback`): the back-substitution of
+    the fallback factor λ_k is ill-conditioned where its denominator vanishes, so restart from
+    the other two start values and the better root λ_k of eq. 12 for its pair with λ1.
+    Returns (λ1, λ2, λ3, residual)."""
+    b = list(start)
+    b[FB] = lams[FB]
+    b[FB], r_b = _better_fallback(gs, b, res)
+    better = r_b < res
+    s_l = [np.where(better, new, old) for new, old in zip(b, lams, strict=True)]
+    r_s = np.where(better, r_b, res)
+    set_s = settled.copy()
+    act = np.arange(r_s.size)  # the active set shrinks as candidates converge
+    for _ in range(EXTRA_NEWTON_STEPS):
+        act = act[~((r_s[act] <= CONVERGED_TOLERANCE) & set_s[act])]
+        if act.size == 0:
+            break
+        ga = [v[act] for v in gs]
+        la = [v[act] for v in s_l]
+        s1, s2, s3 = k.newton_step(*ga, *la)
+        fine = _all_finite(s1, s2, s3)
+        la = [np.where(fine, v - dv, v) for v, dv in zip(la, (s1, s2, s3), strict=True)]
+        for v, nv in zip(s_l, la, strict=True):
+            v[act] = nv
+        set_s[act] = ~near[act] | _negligible((s1, s2, s3), la)
+        r_s[act] = residual(ga, *la)
+    return (*s_l, r_s)
+
+
+def _physical(l1: Array, l2: Array, l3: Array, res: Array, alive: Array) -> NDArray[np.bool_]:
+    """Converged, finite, positive, and no object point (nearly) at the centre."""
+    alive = alive & (res <= RESIDUAL_TOLERANCE)
+    alive &= _all_finite(l1, l2, l3) & (l1 > 0) & (l2 > 0) & (l3 > 0)
+    # an object point (nearly) at the projection centre is not imaged: not a solution
+    return alive & (
+        np.minimum(np.minimum(l1, l2), l3) > MIN_SCALE_RATIO * np.maximum(np.maximum(l1, l2), l3)
+    )
+
+
+def _rotation(blk: _Block, prob: Array, lams: list[Array], options: P3POptions):
+    """Steps 4–6: R and the mean centre X0 (normalised frame) of every candidate, by the
+    route ``options.rotation``. Returns (R row-major as 9 arrays, X0 as 3 arrays, valid)."""
+    im = [v[prob] for v in blk.im]
+    one = np.ones(prob.size)
+    if options.rotation == "alignment":
+        r, mean, alive = _aligned(blk, prob, im, one, lams)
+    else:
+        r, mean, alive = _cayley_route(blk, prob, im, one, lams, options)
+    alive &= _all_finite(*r, *mean)
+    return r, mean, alive
+
+
+def _ranges(im: list[Array], lam: list[Array] | tuple[Array, ...]) -> list[Array]:
+    """|λ_i v_i| per point (v_i = (x_i/z, y_i/z, −1))."""
+    return [lam[i] * np.sqrt(im[2 * i] ** 2 + im[2 * i + 1] ** 2 + 1.0) for i in range(3)]
+
+
+def _aligned(blk: _Block, prob: Array, im: list[Array], one: Array, lams: list[Array]):
+    """Step 4, alignment route: R and X0 by aligning the triangles of eq. 6
+    (derivations.alignment), B⁻¹ of the object sides D1 = X12, D2 = X31 and the mean object
+    point once per problem; the triad of eq. 6 where the orthogonality defect is large."""
+    dual = k.object_dual_basis(*blk.diff[0:3], *blk.diff[6:9])
+    omean = [
+        (blk.obj[:, 0, c] + blk.obj[:, 1, c] + blk.obj[:, 2, c]) * (1.0 / 3.0) for c in range(3)
+    ]
+    r = list(k.alignment(*(v[prob] for v in dual), *lams, *im, one))
+    r, defect = _orthonormalise(r)
+    mean = list(k.mean_centre(*r, *(v[prob] for v in omean), *lams, *im, one))
+    alive = np.ones(prob.size, dtype=bool)
+    # Rᵀ maps the object sides onto the camera sides exactly, so R d_k = (I + E) D_k: a
+    # large defect E means λ that eq. 12 fixes poorly or a near-degenerate object triangle;
+    # one step does not make such an R a rotation, and its centres agree whether it is one or
+    # not: the triad of eq. 6 instead (orthogonal by construction), kept only if it
+    # reprojects (_backward)
+    fix = np.nonzero(~(defect <= ORTHOGONALITY_TOLERANCE))[0]
+    if fix.size:
+        im_f, lam_f = [v[fix] for v in im], tuple(v[fix] for v in lams)
+        r_t, cen_t = _triad(blk.obj[prob[fix]], im_f, lam_f)
+        mean_t, dev_t = _backward(cen_t, _ranges(im_f, lam_f))
+        for old, new in zip(r + mean, r_t + mean_t, strict=True):
+            old[fix] = new
+        alive[fix] &= dev_t <= BACKWARD_LIMIT
+    return r, mean, alive
+
+
+def _cayley_route(
+    blk: _Block, prob: Array, im: list[Array], one: Array, lams: list[Array], opts: P3POptions
+):
+    """Steps 4–6, the paper's route: eqs. 13–15 in the object frame Q X chosen by the 180°
+    remedy (:func:`_half_turn_frames`), the pose by eq. 16 per point, undone (R = Q R',
+    X0 = Q X0'), and the triad of eq. 6 where the backward error exceeds
+    ``opts.backward_tolerance`` and the triad's is smaller."""
+    dsum = (blk.gram[6] + blk.gram[7] + blk.gram[8])[prob]  # data scale of N (squared distances)
+    data = (im, one, [v[prob] for v in blk.diff], lams, dsum)
+    a, b, c, which = _half_turn_frames(data, opts.half_turn_remedy)
+    alive = _all_finite(a, b, c)
+    a, b, c = (np.where(alive, v, 0.0) for v in (a, b, c))
+    q = SIGNS[which]
+    pts = [blk.obj[prob, i, c_] * q[:, c_] for i in range(3) for c_ in range(3)]
+    po = k.pose(a, b, c, *lams, *pts, *im, one)
+    r = [po[3 * row + col] * q[:, row] for row in range(3) for col in range(3)]
+    cen = [po[9 + 3 * i + c_] * q[:, c_] for i in range(3) for c_ in range(3)]
+    ranges = _ranges(im, lams)
+    mean, dev = _backward(cen, ranges)
+    # backward-error check: for an exact pose the three per-point centres of eq. 16 agree to
+    # rounding; where they do not (ill-conditioned normal matrix of eq. 13, e.g. near-collinear
+    # points), R is re-derived from eq. 6 by the triad (see _triad)
+    fix = np.nonzero(~(dev <= opts.backward_tolerance) & alive)[0]
+    if fix.size:
+        lam_f = tuple(v[fix] for v in lams)
+        r_t, cen_t = _triad(blk.obj[prob[fix]], [v[fix] for v in im], lam_f)
+        mean_t, dev_t = _backward(cen_t, [v[fix] for v in ranges])
+        better = dev_t < dev[fix]
+        rows = fix[better]
+        for old, new in zip(r + mean, r_t + mean_t, strict=True):
+            old[rows] = new[better]
+        dev[rows] = dev_t[better]
+    return r, mean, alive & (dev <= BACKWARD_LIMIT)
+
+
+def _cayley_parameters(data, q) -> tuple[Array, Array, Array, Array]:
+    """Eqs. 13–15 in the object frame Q X, q = diag Q: (a, b, c) and the conditioning
+    κ = 27 det N / (tr N)³ ∈ [0, 1] of the normal matrix N, 0 where N itself vanishes relative
+    to the data scale (then κ is rounding noise). ``data`` = (image columns, ones, object
+    differences, λ, data scale of N (sum of squared distances))."""
+    im, one, dc, lam, dsum = data
+    flipped = [d * s for d, s in zip(dc, tuple(q) * 3, strict=True)]
+    nm = k.normal_equations(*im, one, *flipped, *lam)
+    a, b, c, det = k.cayley_parameters(*nm)
+    tr = nm[0] + nm[3] + nm[5]
+    kappa = np.where(tr > VANISHING * dsum, 27.0 * det / (tr * tr * tr), 0.0)
+    return a, b, c, kappa
+
+
+def _rows(data, rows: Array):
+    """The entries ``rows`` of :func:`_cayley_parameters`'s ``data``."""
+    im, one, dc, lam, dsum = data
+    pick = [v[rows] for v in im], [v[rows] for v in dc], [v[rows] for v in lam]
+    return pick[0], one[rows], pick[1], pick[2], dsum[rows]
+
+
+def _half_turn_frames(data, remedy: bool):
+    """The 180° remedy (module docstring): (a, b, c) and the frame index k of Q_k per
+    candidate. Solved in the given frame first; re-solved with Q_k, k = argmax |s_k|, where
+    |s|² > :data:`CAYLEY_LIMIT`; all three Q_k tried where N is (nearly) singular
+    (:func:`_best_conditioned`). ``remedy`` False: the first solve only."""
+    a, b, c, kappa = _cayley_parameters(data, (1.0, 1.0, 1.0))
+    lost = (~(kappa >= KAPPA_LIMIT) | ~_all_finite(a, b, c)) & remedy
+    redo = ~(a * a + b * b + c * c <= CAYLEY_LIMIT) & ~lost & remedy
+    aa, bb, cc = np.abs(a), np.abs(b), np.abs(c)
+    which = np.where(redo, np.where((aa >= bb) & (aa >= cc), 1, np.where(bb >= cc, 2, 3)), 0)
+    if np.any(redo):  # re-solve those in the frame Q_k X
+        ri = np.nonzero(redo)[0]
+        q = SIGNS[which[ri]]
+        ar, br, cr, _ = _cayley_parameters(_rows(data, ri), (q[:, 0], q[:, 1], q[:, 2]))
+        a, b, c = a.copy(), b.copy(), c.copy()
+        a[ri], b[ri], c[ri] = ar, br, cr
+    if np.any(lost):
+        li = np.nonzero(lost)[0]
+        a, b, c, which = a.copy(), b.copy(), c.copy(), which.copy()
+        a[li], b[li], c[li], which[li] = _best_conditioned(
+            _rows(data, li), a[li], b[li], c[li], which[li]
+        )
+    return a, b, c, which
+
+
+def _best_conditioned(data, a: Array, b: Array, c: Array, which: Array):
+    """(a, b, c, k) of the frame Q_k (k = 1, 2, 3) with the largest κ (a finite solve only);
+    the given values where none is finite."""
+    best = np.full(a.size, -1.0)
+    for kk in (1, 2, 3):
+        ak, bk, ck, kap = _cayley_parameters(data, SIGNS[kk])
+        better = (kap > best) & _all_finite(ak, bk, ck)
+        best = np.where(better, kap, best)
+        a, b, c = (np.where(better, n_, o_) for n_, o_ in ((ak, a), (bk, b), (ck, c)))
+        which = np.where(better, kk, which)
+    return a, b, c, which
+
+
+def _collect(blk: _Block, prob, slot, lams, r, mean, alive, out: P3PBatch) -> None:
+    """Last stage: the valid candidates into ``out``, duplicates removed (:func:`_ranks`), at
+    most four per problem by increasing λ1, in the input's units (normalisation undone)."""
+    n = blk.scale.shape[0]
     p, sl = prob[alive], slot[alive]
-    factor = scale[p] * inv_z[p]  # (as in C: λ · (scale · 1/z))
-    lam_norm = np.stack([l1[alive], l2[alive], l3[alive]], axis=-1)  # normalised: no overflow
-    lam_out = lam_norm * factor[:, None]
+    factor = blk.scale[p] * blk.inv_z[p]  # (as in C: λ · (scale · 1/z))
+    lam_norm = np.stack([v[alive] for v in lams], axis=-1)  # normalised: no overflow
     lam_slots = np.zeros((n, SLOTS, 3))
     lam_slots[p, sl] = lam_norm
-    valid_all = np.zeros((n, SLOTS), dtype=bool)
-    valid_all[p, sl] = True
+    valid = np.zeros((n, SLOTS), dtype=bool)
+    valid[p, sl] = True
+    valid, rank = _ranks(lam_slots, valid)
+    keep = valid[p, sl] & (rank[p, sl] < 4)  # P3P has at most four solutions
+    p, rk = p[keep], rank[p[keep], sl[keep]]
+    sel = np.nonzero(alive)[0][keep]
+    out.rotation[p, rk] = np.stack([v[sel] for v in r], axis=-1).reshape(-1, 3, 3)
+    centre = np.stack([v[sel] for v in mean], axis=-1)
+    out.centre[p, rk] = blk.centroid[p] + blk.scale[p, None] * centre
+    out.scales[p, rk] = (lam_norm * factor[:, None])[keep]
+    out.valid[p, rk] = True
+
+
+def _ranks(lam_slots: Array, valid_all: NDArray[np.bool_]):
+    """(valid, rank) per problem and slot: a slot repeating an earlier valid one (relative
+    distance of λ below :data:`DUPLICATE_TOLERANCE`) is invalid; rank = position among the
+    problem's valid slots by increasing λ1 (stable in slot)."""
+    n = lam_slots.shape[0]
     # the occupied slots of each problem first, in slot order (stable): the pairwise stages
     # below then cost (most occupied)², not SLOTS²
     order = np.argsort(~valid_all, axis=1, kind="stable")
@@ -647,15 +762,7 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     lam_slots, valid = lam_slots[rows, order], valid_all[rows, order]
     multi = np.nonzero(valid.sum(axis=1) >= 2)[0]  # only there can duplicates occur
     if multi.size:
-        ls, vm = lam_slots[multi], valid[multi]
-        size2 = np.sum(ls * ls, axis=-1)
-        diff = ls[:, :, None, :] - ls[:, None, :, :]
-        gap2 = np.sum(diff * diff, axis=-1)  # (m, slots, slots)
-        # |gap|² ≤ 2 tol² (|λ|² + |λ'|²): the relative test without square roots (as in C)
-        same = gap2 <= 2.0 * DUPLICATE_TOLERANCE**2 * (size2[:, :, None] + size2[:, None, :])
-        for i in range(slots - 1):  # slot j goes if it repeats an earlier slot that stays
-            vm[:, i + 1 :] &= ~(same[:, i, i + 1 :] & vm[:, i : i + 1])
-        valid[multi] = vm
+        valid[multi] = _unique(lam_slots[multi], valid[multi])
     key = np.where(valid, lam_slots[..., 0], np.inf)
     idx = np.arange(slots)
     before = (key[:, None, :] < key[:, :, None]) | (
@@ -665,14 +772,19 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
     rank = np.zeros((n, SLOTS), dtype=np.int64)
     rank[rows, order] = before.sum(axis=-1)
     valid_all[rows, order] = valid
-    valid = valid_all
-    keep = valid[p, sl] & (rank[p, sl] < 4)  # P3P has at most four solutions
-    p, rk = p[keep], rank[p[keep], sl[keep]]
-    sel = np.nonzero(alive)[0][keep]
-    out.rotation[p, rk] = np.stack([v[sel] for v in r], axis=-1).reshape(-1, 3, 3)
-    out.centre[p, rk] = centroid[p] + scale[p, None] * np.stack([v[sel] for v in mean], axis=-1)
-    out.scales[p, rk] = lam_out[keep]
-    out.valid[p, rk] = True
+    return valid_all, rank
+
+
+def _unique(ls: Array, vm: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``vm`` without the slots that repeat an earlier slot that stays (ls: (m, slots, 3))."""
+    size2 = np.sum(ls * ls, axis=-1)
+    diff = ls[:, :, None, :] - ls[:, None, :, :]
+    gap2 = np.sum(diff * diff, axis=-1)  # (m, slots, slots)
+    # |gap|² ≤ 2 tol² (|λ|² + |λ'|²): the relative test without square roots (as in C)
+    same = gap2 <= 2.0 * DUPLICATE_TOLERANCE**2 * (size2[:, :, None] + size2[:, None, :])
+    for i in range(ls.shape[1] - 1):  # slot j goes if it repeats an earlier slot that stays
+        vm[:, i + 1 :] &= ~(same[:, i, i + 1 :] & vm[:, i : i + 1])
+    return vm
 
 
 # ------------------------------------------------------------------------------------- API
@@ -683,14 +795,23 @@ def _solve_block(image: Array, objects: Array, z: Array, out: P3PBatch) -> None:
 BACKENDS = ("auto", "compiled", "numpy")
 
 
-def resolve_backend(name: str = "auto") -> str:
-    """The backend ``name`` resolves to ("compiled" or "numpy").
+def resolve_backend(name: str = "auto", *, options: P3POptions | None = None) -> str:
+    """The backend ``name`` resolves to ("compiled" or "numpy") for ``options``.
 
+    The compiled solver implements the default :class:`~resection.options.P3POptions` only:
+    with other options "auto" resolves to "numpy" and "compiled" is a ``ValueError``.
     ``ValueError`` for an unknown name; ``RuntimeError`` (with the reason) where "compiled"
     is asked for but not available (no C compiler at install, or a stale build).
     """
     if name not in BACKENDS:
         raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, not {name!r}")
+    if not resolve(options).is_default:
+        if name == "compiled":
+            raise ValueError(
+                "options: the compiled solver implements the default P3POptions only"
+                " (use backend='numpy' or 'auto')"
+            )
+        return "numpy"
     if name == "numpy":
         return "numpy"
     if compiled.available():
@@ -700,17 +821,19 @@ def resolve_backend(name: str = "auto") -> str:
     return "numpy"
 
 
-def _solve_with(name: str, image: Array, objects: Array, z: Array, threads: int = 1) -> P3PBatch:
+def _solve_with(
+    name: str, image: Array, objects: Array, z: Array, options: P3POptions, threads: int = 1
+) -> P3PBatch:
     """Validated, reduced input solved by the backend ``name`` (see :func:`resolve_backend`)."""
     threads = positive_int(threads, "threads")
-    if resolve_backend(name) == "compiled":
+    if resolve_backend(name, options=options) == "compiled":
         rotation, centre, valid, scales = compiled.solve_batch(
             image, objects, z, scales=True, threads=threads
         )
         return P3PBatch(rotation, centre, scales, valid)
     if threads > 1:
         raise ValueError("threads: the numpy backend runs in one thread (use the compiled one)")
-    return _solve(image, objects, z)
+    return _solve(image, objects, z, options)
 
 
 def p3p_batch(
@@ -721,6 +844,7 @@ def p3p_batch(
     *,
     backend: str = "auto",
     threads: int = 1,
+    options: P3POptions | None = None,
 ) -> P3PBatch:
     """Solve N P3P problems at once.
 
@@ -728,11 +852,14 @@ def p3p_batch(
     (N,), ``principal_point`` (2,) or (N, 2). Returns a :class:`P3PBatch`. A degenerate
     problem (e.g. coincident object points) simply has no valid solution. ``backend``:
     "auto" (default: the compiled C solver where it is built, else numpy), "compiled" or
-    "numpy" (the vectorised generated kernels; the switches of this module, such as
-    :data:`ROTATION` and :data:`HALF_TURN_REMEDY`, act on this one only). ``threads`` > 1
-    (compiled backend only) splits the batch into that many parts solved in parallel (the C
-    loop releases the GIL); the results are the same bit for bit.
+    "numpy" (the vectorised generated kernels). ``options``: a
+    :class:`~resection.options.P3POptions` (``None``: the defaults); the compiled backend
+    implements the defaults only, so other options make "auto" pick numpy and "compiled" a
+    ``ValueError``. ``threads`` > 1 (compiled backend only) splits the batch into that many
+    parts solved in parallel (the C loop releases the GIL); the results are the same bit for
+    bit.
     """
+    opts = resolve(options)
     image = finite_array(image_points, "image_points", (None, 3, 2))
     n = image.shape[0]
     objects = finite_array(object_points, "object_points", (n, 3, 3))
@@ -741,7 +868,7 @@ def p3p_batch(
         raise ValueError("camera_constant: must be positive")
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
-    return _solve_with(backend, reduced, objects, z, threads)
+    return _solve_with(backend, reduced, objects, z, opts, threads)
 
 
 def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
@@ -779,29 +906,6 @@ def _sine(a: list[float], b: list[float]) -> float:
     return (c0 * c0 + c1 * c1 + c2 * c2) ** 0.5
 
 
-def condition(rotation: Array, centre: Array, objects: Array, z: float) -> float:
-    """1/σ_min(J) at the pose (R, X0): J (6×6) holds the derivatives of the image tangents
-    (x/z, y/z) of the three points with respect to a rotation increment (rad) and the centre
-    increment in units of the mean range d (eq. 1, generated collinearity kernel in the
-    camera frame, where the ω-φ-κ increments at zero are the rotation increments).
-
-    To first order a relative perturbation η of the data moves the pose by ``condition · η``
-    (max |ΔR|, |ΔX0|/d). ``inf`` where J is singular: on the danger cylinder (where two
-    solutions merge, a double root of eq. 12) and for collinear object points.
-    """
-    local = (objects - centre) @ rotation
-    local = local / np.abs(local).max()  # J is scale-invariant; no overflow at 1e200
-    zero = np.zeros(3)
-    _, _, jac = collinearity(local, zero, zero, z)
-    d = float(np.mean(np.linalg.norm(local, axis=1)))
-    j = jac.reshape(-1, 6) / z
-    j[:, :3] *= d
-    if not np.all(np.isfinite(j)):
-        return float("inf")
-    smallest = float(np.linalg.svd(j, compute_uv=False)[-1])
-    return 1.0 / smallest if smallest > 0 else float("inf")
-
-
 def p3p(
     image_points: ArrayLike,
     object_points: ArrayLike,
@@ -809,6 +913,7 @@ def p3p(
     principal_point: ArrayLike = (0.0, 0.0),
     *,
     backend: str = "auto",
+    options: P3POptions | None = None,
 ) -> list[Pose]:
     """Every physically valid pose (all λ > 0) of one P3P problem, by increasing λ1.
 
@@ -816,10 +921,11 @@ def p3p(
     z > 0, ``principal_point`` (x0, y0). Convention of eq. 1 (see the module docstring).
     Raises ``ValueError`` naming the argument for bad shapes, non-finite values, z ≤ 0,
     coincident points, numerically parallel rays or collinear object points.
-    Each pose carries ``condition`` (:func:`condition`, computed on first access): the pose
-    is determined by the data to about ``condition`` × the data's relative precision.
-    ``backend`` as in :func:`p3p_batch`.
+    Each pose carries ``condition`` (:func:`resection.condition.condition`, computed on first
+    access): the pose is determined by the data to about ``condition`` × the data's relative
+    precision. ``backend`` and ``options`` as in :func:`p3p_batch`.
     """
+    opts = resolve(options)
     image = finite_array(image_points, "image_points", (3, 2))
     objects = finite_array(object_points, "object_points", (3, 3))
     z = finite_array(camera_constant, "camera_constant", ())
@@ -828,7 +934,7 @@ def p3p(
     pp = finite_array(principal_point, "principal_point", (2,))
     _check_distinct(image - pp, "image_points", "image", float(z))
     _check_distinct(objects, "object_points", "object")
-    res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
+    res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1), opts)
     # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
     # the caller's own array, which the caller may overwrite before asking)
     kept = objects.copy()
