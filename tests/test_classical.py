@@ -1,4 +1,4 @@
-"""The classical method: derivation in ω-φ-κ, generated kernel, iteration, statistics (issue 8).
+"""The classical method: derivation in ω-φ-κ, generated kernel, iteration, statistics.
 
 Independent references: sympy's own ``rot_axis1..3`` (passive rotations, so transposed), the
 numpy ω-φ-κ of :mod:`resection.rotations`, a hand-written numpy projection (eq. 1 multiplied
@@ -22,7 +22,7 @@ from derivations import codegen_classical
 from derivations import symbols as sym
 from derivations.collinearity import luhmann_form
 from derivations.exact import is_zero
-from resection import cli, resect_classical, rotations
+from resection import cli, resect_classical, rotations, studies
 from resection.classical import collinearity, statistics
 
 Z = 150.0
@@ -336,17 +336,18 @@ def test_statistics_helper_at_the_true_pose_has_zero_residuals() -> None:
 
 
 def test_batched_classical_study_matches_the_runtime_method() -> None:
-    # derivations.classical.classical_batch (notebook 07's throughput study) must be the same
+    # resection.studies.classical_batch (notebook 07's throughput study) must be the same
     # iteration as resect_classical, photograph by photograph
     rng = np.random.default_rng(9)
-    scenes = [cl.aerial_scene(rng) for _ in range(20)]
-    z = cl.AERIAL["z"]
-    image = np.array([s[0] for s in scenes]) + rng.normal(0, 0.005, (20, cl.AERIAL["n"], 2))
+    scenes = [studies.aerial_scene(rng) for _ in range(20)]
+    z = studies.AERIAL["z"]
+    noise = rng.normal(0, 0.005, (20, studies.AERIAL["n"], 2))
+    image = np.array([s[0] for s in scenes]) + noise
     objects = np.array([s[1] for s in scenes])
-    approx = [cl.textbook_approximations(i, o, z) for i, o in zip(image, objects, strict=True)]
+    approx = [studies.textbook_approximations(i, o, z) for i, o in zip(image, objects, strict=True)]
     c0 = np.array([a[0] for a in approx])
     a0 = np.array([a[1] for a in approx])
-    centre, opk, conv, its = cl.classical_batch(image, objects, z, c0, a0)
+    centre, opk, conv, its = studies.classical_batch(image, objects, z, c0, a0)
     for k in range(20):
         ref = resect_classical(image[k], objects[k], z, c0[k], a0[k])
         assert ref.converged == conv[k] and ref.iterations == its[k]

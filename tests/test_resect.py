@@ -1,4 +1,4 @@
-"""n-point resection: exact recovery, OpenCV agreement, real data, RANSAC, bad input (issue 8).
+"""n-point resection: exact recovery, OpenCV agreement, real data, RANSAC, bad input.
 
 Independent references: OpenCV ``cv2.solvePnP`` with ``SOLVEPNP_ITERATIVE`` (its own
 initialisation and Levenberg–Marquardt) after the axis flip of :mod:`resection.pose`
@@ -14,11 +14,11 @@ import pytest
 import sympy as sp
 from helpers import load_textbook
 
-from derivations.classical import opencv_resection, textbook_approximations
 from derivations.configurations import rational_configuration
 from resection import Pose, resect, resect_classical, rotations
 from resection.classical import image_residuals, reproject
 from resection.resect import refine, triple_scores
+from resection.studies import opencv_resection, textbook_approximations
 
 Z = 150.0
 
