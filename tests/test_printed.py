@@ -13,6 +13,7 @@ pin the features the verdicts depend on independently of the digests.
 from __future__ import annotations
 
 import hashlib
+import re
 
 import pytest
 import sympy as sp
@@ -65,10 +66,38 @@ def test_transcription_digest(number: str) -> None:
     assert digest(number) == DIGESTS[number]
 
 
+def _free_symbols(part: object) -> set[sp.Basic]:
+    """Free symbols of a printed equation: an expression, matrix, or a tuple or dict of them."""
+    if isinstance(part, sp.Basic | sp.MatrixBase):
+        return set(part.free_symbols)
+    items = part.values() if isinstance(part, dict) else part
+    if isinstance(items, tuple | list) or isinstance(part, dict):
+        return set().union(*(_free_symbols(v) for v in items))
+    return set()
+
+
+def _shown(name: str, text: str) -> bool:
+    """Whether the LaTeX ``name`` of a symbol occurs in ``text`` as a whole token: not inside
+    a command (``a`` in ``\\lambda``, ``R`` in ``\\Rightarrow``; a row break ``\\\\`` may
+    precede it) nor a part of a longer name (``z`` in ``z_{1}``)."""
+    start = r"(?<![A-Za-z])(?<!(?<!\\)\\)"
+    return re.search(start + re.escape(name) + r"(?![A-Za-z0-9{_])", text) is not None
+
+
 @pytest.mark.parametrize("number", P.EQUATIONS)
-def test_latex_available(number: str) -> None:
+def test_latex_shows_every_symbol_of_the_equation(number: str) -> None:
+    """The LaTeX of each printed equation names every symbol the transcription contains (a
+    dropped term or factor drops its symbols) and has balanced braces."""
     text = P.latex(number)
-    assert isinstance(text, str) and len(text) > 10
+    symbols = _free_symbols(P.equation(number))
+    assert symbols, number
+    missing = sorted(str(v) for v in symbols if not _shown(sp.latex(v), text))
+    assert not missing, (number, missing)
+    depth = 0
+    for ch in text:
+        depth += {"{": 1, "}": -1}.get(ch, 0)
+        assert depth >= 0, text
+    assert depth == 0, text
 
 
 def test_bad_number_is_value_error() -> None:

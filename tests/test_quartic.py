@@ -1,6 +1,6 @@
-"""resection.quartic (the closed-form roots of the eliminant of eq. 12, not polished since the
-third session): real roots against mpmath at 50 digits on the same float64 coefficients, the
-near-real pairs, the reversed polynomial, and what gives no roots."""
+"""resection.quartic (the closed-form roots of the eliminant of eq. 12, not polished): real
+roots against mpmath at 50 digits on the same float64 coefficients, the near-real pairs, the
+reversed polynomial, and what gives no roots."""
 
 from __future__ import annotations
 

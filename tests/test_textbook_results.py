@@ -1,4 +1,4 @@
-"""Textbook data against printed results, and the sources' angle conventions (issue 8).
+"""Textbook data against printed results, and the sources' angle conventions.
 
 No citable *published* exterior orientation was found for any of the three textbook data sets
 (``tests/data/textbook_*.json`` say so, with what was found instead). What is checked here:
