@@ -23,7 +23,7 @@ Properties, for every generated problem:
 * the true pose is among the solutions whenever the problem is recoverable.
 
 Recoverable — by the solver's condition estimate (``Pose.condition``, i.e. the function
-``resection.p3p.condition``) evaluated at the TRUE pose: condition = 1/σ_min(J), J the 6×6
+``resection.condition.condition``) evaluated at the TRUE pose: condition = 1/σ_min(J), J the 6×6
 Jacobian of the six image tangents (x/z, y/z) with respect to (δθ, δX0/d) (rotation
 increment in rad, centre increment in units of the mean ray length d). σ_min(J) = 0 exactly
 on the danger cylinder and for collinear points; the first-order pose error caused by the
