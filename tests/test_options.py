@@ -20,14 +20,16 @@ def _six_points() -> tuple[np.ndarray, np.ndarray]:
     return IMAGE6, np.column_stack([IMAGE6, -np.ones(6)]) * depth[:, None]
 
 
-def test_defaults() -> None:
-    opts = P3POptions()
-    assert (opts.rotation, opts.half_turn_remedy, opts.backward_tolerance) == (
-        "alignment",
-        True,
-        1e-12,
-    )
-    assert opts.is_default and not P3POptions(rotation="cayley").is_default
+def test_is_default_tells_every_field() -> None:
+    """``is_default`` decides whether the compiled solver may be used: any field off its
+    default makes it false."""
+    assert P3POptions().is_default
+    for change in (
+        {"rotation": "cayley"},
+        {"half_turn_remedy": False},
+        {"backward_tolerance": 1e-9},
+    ):
+        assert not P3POptions(**change).is_default, change
 
 
 @pytest.mark.parametrize(
