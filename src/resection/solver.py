@@ -93,7 +93,7 @@ from numpy.typing import ArrayLike, NDArray
 from resection import compiled
 from resection._generated import kernels as k
 from resection._validation import finite_array, positive_int, real_array
-from resection.options import P3POptions, resolve
+from resection.options import DEFAULT, P3POptions, resolve
 from resection.pose import Pose
 from resection.quartic import quartic_roots
 
@@ -373,7 +373,7 @@ class _Candidates:
     near: NDArray[np.bool_]
 
 
-def _solve(image: Array, objects: Array, z: Array, options: P3POptions) -> P3PBatch:
+def _solve(image: Array, objects: Array, z: Array, options: P3POptions = DEFAULT) -> P3PBatch:
     """Solve in blocks of :data:`BLOCK` problems (see :func:`_solve_block`)."""
     n = image.shape[0]
     out = P3PBatch(
