@@ -25,6 +25,9 @@ The generator (:mod:`derivations.codegen_classical`) prints them in the reduced 
 with the sines and cosines of the three angles as inputs (one evaluation per iteration, not
 per point). Reduced, because the derived expressions are partly expanded (X sin φ − X0 sin φ,
 from ``sympy.solve``), which cancels at UTM-sized coordinates (X ≈ 5e5 m).
+
+The numeric studies of section 6 (notebook 07: convergence basin, iteration counts, noise,
+timings) run the numpy runtime and live there, in :mod:`resection.studies`.
 """
 
 from __future__ import annotations
