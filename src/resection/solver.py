@@ -16,8 +16,7 @@ image-space vectors to object space. The formulas come from :mod:`resection._gen
    :data:`CONVERGED_TOLERANCE`; candidates whose residual stays above
    :data:`RESIDUAL_TOLERANCE` are rejected;
 4. rotation (``P3POptions.rotation`` = "alignment", the default and the C solver's route):
-   eq. 6,
-   X_i − X_j = R(λ_i v_i − λ_j v_j), for two sides and their cross product gives R A = B,
+   eq. 6, X_i − X_j = R(λ_i v_i − λ_j v_j), for two sides and their cross product gives R A = B,
    A = [d1 d2 d1×d2] on the camera side, B = [D1 D2 D1×D2] on the object side, hence
    R = Σ_k m_k d_kᵀ with m_k the rows of B⁻¹ (:mod:`derivations.alignment`; B⁻¹ once per
    problem, one 3×3 product per solution, no singularity at 180°). One Newton–Schulz step
@@ -41,8 +40,7 @@ image-space vectors to object space. The formulas come from :mod:`resection._gen
    only to √ε, so such λ can be rejected);
 
 The paper's route (``P3POptions(rotation="cayley")``, numpy backend only; notebook 06 compares
-the two):
-the normal equations of eq. 13 solved for the Cayley parameters (a, b, c),
+the two): the normal equations of eq. 13 solved for the Cayley parameters (a, b, c),
 R = (I − S)⁻¹(I + S). **180° remedy**: (a, b, c) = tan(θ/2)·n is ill-conditioned as the
 rotation angle θ → 180° (the normal matrix becomes singular along the axis). For each of
 the four sign matrices Q ∈ {I, diag(1,−1,−1), diag(−1,1,−1), diag(−1,−1,1)} the object
