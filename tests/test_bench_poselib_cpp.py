@@ -1,5 +1,6 @@
 """The benchmark's PoseLib C++ row: ``poselib::p3p`` looked up in the poselib wheel and called
-from a C++ loop (``resection.bench.poselib_p3p_cpp``) must return exactly what the Python binding
+from a C++ loop (``resection.bench.poselib_p3p_cpp``, the harness
+``resection/bench/harness/poselib_loop.cc``) must return exactly what the Python binding
 ``poselib.p3p`` returns on the same inputs — which checks the stand-in types' ABI and layout
 (Vector3d packing, CameraPose = alignas(32) {q (w, x, y, z), t}) — and the benchmark table must
 carry the row and the same-run ratio "C export / PoseLib C++"."""
@@ -66,13 +67,12 @@ def test_benchmark_row_scores_like_the_python_binding_and_gives_the_ratio() -> N
     assert float(m.group(1)) == pytest.approx(ratio, abs=0.006)
 
 
-def test_unavailable_solver_is_reported_not_fatal(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_unavailable_solver_is_reported_not_fatal() -> None:
     def missing(prob: bench.Problems) -> tuple[bench.Solutions, float]:
         raise bench.SolverUnavailable("no such thing here")
 
     solvers = {bench.C_EXPORT: bench.solve_c, bench.POSELIB_CPP: missing}
-    monkeypatch.setattr(bench, "SOLVERS", solvers)
-    rows = bench.run(200, "poselib", 0)
+    rows = bench.run(200, "poselib", 0, solvers=solvers)
     assert rows[1] == {"solver": bench.POSELIB_CPP, "unavailable": "no such thing here"}
     text = bench.table(rows, "poselib", 200)
     assert f"| {bench.POSELIB_CPP} | not run: no such thing here |" in text
