@@ -14,6 +14,7 @@ from resection.bench.report import (
     format_found,
     format_ratio,
     format_time,
+    format_tolerance,
     same_run_ratio,
 )
 from resection.bench.runner import C_EXPORT, POSELIB_CPP, POSELIB_LOOP, SINGLE
@@ -34,11 +35,15 @@ backend; the generated C export called from a C loop; PoseLib's compiled `poseli
 `poselib.p3p` and `cv2.solveP3P` in Python loops, whose time includes their binding overhead.
 
 Times are per problem, from one run on the machine below; on a shared machine they drift
-between runs, so compare the **ratios within one run**, not times across runs. A problem's
-ground truth is *found* when a returned pose is within {rot} rad in rotation and {cen} of the
-object distance in centre; *missed* counts the problems where it is not; a returned pose is
-*spurious* when it is not the ground truth and does not reproduce the three image rays within
-{ray} rad. Errors are the rotation errors (rad) of the matching poses.
+between runs, so compare the **ratios within one run**, not times across runs: "speed vs
+`poselib.p3p`" is the time of PoseLib's Python loop divided by the row's (above 1: faster than
+it), "time vs `poselib::p3p`" the row's time divided by that of PoseLib's compiled solver
+(below 1: faster than it).
+
+A problem's ground truth is *found* when a returned pose is within {rot} rad in rotation and
+{cen} of the object distance in centre; *missed* counts the problems where it is not; a
+returned pose is *spurious* when it is not the ground truth and does not reproduce the three
+image rays within {ray} rad. Errors are the rotation errors (rad) of the matching poses.
 
 The problem generators are `resection.bench.poselib_protocol` (PoseLib's own generator:
 uniform rotation, t in [−1, 1]³, image points in a 70° field of view, depths 0.1–10) and
@@ -63,6 +68,8 @@ def _run_table(rec: dict[str, Any]) -> list[str]:
         ("date (UTC)", rec["date"]),
         ("wall time of the run", f"{rec['wall_seconds']:.0f} s"),
         ("processor", f"{m['processor']} ({m['cpus']} logical CPUs), single-threaded runs"),
+        ("load average (1, 5, 15 min)", ", ".join(f"{x:.2f}" for x in m["load_average"])),
+        ("niceness of the run", str(m["niceness"])),
         ("system", f"{m['platform']}, Python {m['python']}"),
         ("packages", ", ".join(f"{k} {v}" for k, v in pk.items() if v is not None)),
         ("C compiler", f"{m['c_compiler']}: `{' '.join(flags['c'])}` (C export loop)"),
@@ -128,9 +135,9 @@ def _protocol_section(protocol: str, rows: list[dict], rec: dict[str, Any]) -> l
 def render_page(rec: dict[str, Any]) -> str:
     """The Markdown (MyST) page for the record ``rec``."""
     intro = INTRO.format(
-        rot=f"{ROTATION_TOLERANCE:g}",
-        cen=f"{CENTRE_TOLERANCE:g}",
-        ray=f"{RAY_TOLERANCE:g}",
+        rot=format_tolerance(ROTATION_TOLERANCE),
+        cen=format_tolerance(CENTRE_TOLERANCE),
+        ray=format_tolerance(RAY_TOLERANCE),
         command=rec["command"],
         render=RENDER_COMMAND,
     )

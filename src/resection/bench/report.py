@@ -45,10 +45,14 @@ def _version(package: str) -> str | None:
 
 
 def machine() -> dict[str, Any]:
-    """What the run was measured on: processor, cores, OS, Python, packages, compilers."""
+    """What the run was measured on: processor, cores and their load (1, 5, 15 min) at the end
+    of the run, OS, Python, packages, compilers."""
     return {
         "processor": _processor(),
         "cpus": os.cpu_count(),
+        # other work on the machine slows every solver: timings are comparable within a run
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+        "niceness": os.nice(0),
         "platform": platform.platform(),
         "python": platform.python_version(),
         "packages": {p: _version(p) for p in PACKAGES},
@@ -115,7 +119,17 @@ def format_found(row: dict) -> str:
 
 
 def format_ratio(a: float | None, b: float | None) -> str:
-    return "–" if a is None or b is None else f"{a / b:.2f}×"
+    """a / b as "1.58×" (two significant digits below 0.1), "–" if either is missing."""
+    if a is None or b is None:
+        return "–"
+    r = a / b
+    return f"{r:.2f}×" if r >= 0.1 else f"{r:.2g}×"
+
+
+def format_tolerance(x: float) -> str:
+    """1e-06 as "1e-6"."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
 
 
 def same_run_ratio(rows: list[dict]) -> str:
