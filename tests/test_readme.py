@@ -1,11 +1,20 @@
-"""README promises: the three commands, and a verdict table identical to the registry's."""
+"""README promises: the three commands (and CI runs the same), a verdict table identical to the
+registry's, links that lead somewhere, and a length a user reads."""
 
 import re
 from pathlib import Path
 
 from derivations.verdicts import markdown_table, registry
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+CI = ROOT / ".ci" / "run"
+#: pages other parts of the project write for the book; a link to them may precede them
+BOOK_PAGES = {"cli.md", "limits.md", "notation.md", "real_data.md", "index.md", "errata.md"}
+
+
+def _text() -> str:
+    return README.read_text(encoding="utf-8")
 
 
 def _block(text: str) -> str:
@@ -14,17 +23,43 @@ def _block(text: str) -> str:
     return m.group(1).strip()
 
 
+def _three_commands(text: str) -> list[str]:
+    """The README's set-up / main job / tests block: the last command of each line."""
+    m = re.search(r"## Set-up, main job, tests\n+```bash\n(.*?)\n```", text, re.S)
+    assert m, "README has no set-up / main job / tests block"
+    lines = [line.split("#")[0].strip() for line in m.group(1).splitlines()]
+    return [line.split("&&")[-1].strip() for line in lines if line]
+
+
 def test_readme_verdict_table_matches_registry() -> None:
-    assert _block(README.read_text(encoding="utf-8")) == markdown_table(registry())
+    assert _block(_text()) == markdown_table(registry())
 
 
 def test_readme_lists_the_three_commands_in_order() -> None:
-    text = README.read_text(encoding="utf-8")
-    steps = [
+    assert _three_commands(_text()) == [
         "python -m pip install -r environment.txt",
         "python -m derivations",
         "pytest",
     ]
-    positions = [text.find(s) for s in steps]
-    assert -1 not in positions, positions
-    assert positions == sorted(positions)
+
+
+def test_ci_runs_the_readme_commands_in_the_same_order() -> None:
+    ci = [line.strip() for line in CI.read_text(encoding="utf-8").splitlines()]
+    positions = [ci.index(cmd) if cmd in ci else -1 for cmd in _three_commands(_text())]
+    assert -1 not in positions, f".ci/run lacks a README command: {positions}"
+    assert positions == sorted(positions), positions
+
+
+def test_readme_links_resolve() -> None:
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", _text())
+    assert targets
+    missing = [
+        t
+        for t in targets
+        if "://" not in t and not (ROOT / t).exists() and Path(t).name not in BOOK_PAGES
+    ]
+    assert not missing, missing
+
+
+def test_readme_is_for_users_not_a_manual() -> None:
+    assert len(_text().splitlines()) <= 200
