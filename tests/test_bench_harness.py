@@ -1,0 +1,57 @@
+"""The benchmark's C timing loop (``resection/bench/harness/p3p_loop.c``) is clean C99 and
+returns exactly what the C export returns through ctypes; the harnesses ship as package data."""
+
+from __future__ import annotations
+
+import fnmatch
+import subprocess
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from resection import bench, c_export
+from resection.bench import native
+
+ROOT = Path(__file__).resolve().parent.parent
+
+pytestmark = pytest.mark.skipif(c_export.compiler() is None, reason="no C compiler (set CC)")
+
+
+def test_harness_compiles_without_a_warning(tmp_path: Path) -> None:
+    source = tmp_path / "p3p_loop.c"
+    source.write_text(native.harness_source("p3p_loop.c"), encoding="utf-8")
+    cmd = [c_export.compiler(), *c_export.CFLAGS, "-Werror", f"-I{c_export.SOURCE_DIR}"]
+    res = subprocess.run(
+        [*cmd, str(source), str(c_export.SOURCE), "-o", str(tmp_path / "loop"), "-lm"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert res.returncode == 0 and not res.stderr.strip(), res.stderr
+
+
+@pytest.mark.parametrize("protocol", sorted(bench.PROTOCOLS))
+def test_c_loop_returns_what_the_c_export_returns(protocol: str, tmp_path: Path) -> None:
+    prob = bench.PROTOCOLS[protocol](300, np.random.default_rng(11))
+    sol, seconds = bench.solve_c(prob, reps=1)
+    assert seconds > 0
+    solve = c_export.load(c_export.build(tmp_path))
+    for i in range(len(prob)):
+        rot, cen = solve(prob.image[i], prob.objects[i], prob.camera_constant[i])
+        k = len(rot)
+        assert sol.valid[i].sum() == k and sol.valid[i, :k].all()
+        np.testing.assert_array_equal(sol.rotation[i, :k], rot)  # -O3 rounds as -O2 does
+        np.testing.assert_array_equal(sol.centre[i, :k], cen)
+
+
+def test_harnesses_are_package_data() -> None:
+    patterns = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"][
+        "setuptools"
+    ]["package-data"]["resection"]
+    files = [p.name for p in (resources.files("resection.bench") / "harness").iterdir()]
+    assert sorted(files) == ["p3p_loop.c", "poselib_loop.cc"]
+    for name in files:
+        assert any(fnmatch.fnmatch(f"bench/harness/{name}", p) for p in patterns), name
