@@ -107,14 +107,27 @@ def _git_objects(words: set[str]) -> set[str]:
     return {w for w, a in zip(ordered, answers, strict=True) if not a.endswith(absent)}
 
 
+def _line_findings(line: str) -> list[tuple[str, re.Match[str]]]:
+    """(rule, match) for every rule that matches ``line``, a span reported once."""
+    found: list[tuple[str, re.Match[str]]] = []
+    for name, pattern in RULES:
+        for m in pattern.finditer(line):
+            if not any(m.start() < f.end() and f.start() < m.end() for _, f in found):
+                found.append((name, m))
+    return found
+
+
 def findings(lines: Iterator[tuple[str, str]]) -> list[str]:
     """``where: rule: text`` for every hit in ``lines`` ((where, line) pairs)."""
     hits, hex_hits = [], []
     for where, line in lines:
-        for name, pattern in RULES:
-            for m in pattern.finditer(line):
-                hits.append(f"{where}: {name}: {m.group(0)!r}")
-        hex_hits += [(where, m.group(0)) for m in HEX_WORD.finditer(line)]
+        found = _line_findings(line)
+        hits += [f"{where}: {name}: {m.group(0)!r}" for name, m in found]
+        hex_hits += [
+            (where, m.group(0))
+            for m in HEX_WORD.finditer(line)
+            if not any(f.start() <= m.start() < f.end() for _, f in found)
+        ]
     known = _git_objects({w for _, w in hex_hits})
     hits += [f"{where}: commit hash: {w!r}" for where, w in hex_hits if w in known]
     return hits
