@@ -6,6 +6,7 @@ from __future__ import annotations
 import fnmatch
 import subprocess
 import tomllib
+from dataclasses import astuple
 from importlib import resources
 from pathlib import Path
 
@@ -23,19 +24,18 @@ pytestmark = pytest.mark.skipif(c_export.compiler() is None, reason="no C compil
 def test_harness_compiles_without_a_warning(tmp_path: Path) -> None:
     source = tmp_path / "p3p_loop.c"
     source.write_text(native.harness_source("p3p_loop.c"), encoding="utf-8")
-    cmd = [c_export.compiler(), *c_export.CFLAGS, "-Werror", f"-I{c_export.SOURCE_DIR}"]
+    # the export itself is checked under these flags in test_c_export.py: the harness alone here
+    cmd = [c_export.compiler(), *c_export.CFLAGS, "-Werror", "-fsyntax-only"]
     res = subprocess.run(
-        [*cmd, str(source), str(c_export.SOURCE), "-o", str(tmp_path / "loop"), "-lm"],
-        capture_output=True,
-        text=True,
-        check=False,
+        [*cmd, f"-I{c_export.SOURCE_DIR}", str(source)], capture_output=True, text=True, check=False
     )
     assert res.returncode == 0 and not res.stderr.strip(), res.stderr
 
 
-@pytest.mark.parametrize("protocol", sorted(bench.PROTOCOLS))
-def test_c_loop_returns_what_the_c_export_returns(protocol: str, tmp_path: Path) -> None:
-    prob = bench.PROTOCOLS[protocol](300, np.random.default_rng(11))
+def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path) -> None:
+    # both protocols in one set: one build of each program
+    sets = [bench.PROTOCOLS[p](300, np.random.default_rng(11)) for p in sorted(bench.PROTOCOLS)]
+    prob = bench.Problems(*(np.concatenate(f) for f in zip(*map(astuple, sets), strict=True)))
     sol, seconds = bench.solve_c(prob, reps=1)
     assert seconds > 0
     solve = c_export.load(c_export.build(tmp_path))
