@@ -35,7 +35,9 @@ backend; the generated C export called from a C loop; PoseLib's compiled `poseli
 `poselib.p3p` and `cv2.solveP3P` in Python loops, whose time includes their binding overhead.
 
 Times are per problem, from one run on the machine below; on a shared machine they drift
-between runs, so compare the **ratios within one run**, not times across runs: "speed vs
+between runs, so compare the **ratios within one run**, not times across runs. Where other
+work loads the machine (the load average below), the ratios move between runs too; a single
+run of this size is a snapshot, not a rating. "Speed vs
 `poselib.p3p`" is the time of PoseLib's Python loop divided by the row's (above 1: faster than
 it), "time vs `poselib::p3p`" the row's time divided by that of PoseLib's compiled solver
 (below 1: faster than it).
