@@ -67,3 +67,17 @@ def test_a_timestamp_under_another_metadata_key_is_reported_not_deleted() -> Non
     nb["metadata"]["exported"] = {"at": "2026-01-02 03:04"}
     notebooks.strip(nb)
     assert notebooks.volatile_metadata(nb) == ["notebook: metadata.exported.at"]
+
+
+def test_execute_writes_outputs_without_timestamps(tmp_path: Path) -> None:
+    import nbformat
+
+    path = tmp_path / "lesson.ipynb"
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("print(6 * 7)", metadata={"tags": ["hide-input"]})]
+    nbformat.write(nb, path)
+    notebooks.execute(path)
+    done = json.loads(path.read_text(encoding="utf-8"))
+    assert "".join(done["cells"][0]["outputs"][0]["text"]) == "42\n"
+    assert done["cells"][0]["metadata"] == {"tags": ["hide-input"]}
+    assert notebooks.volatile_metadata(done) == []
