@@ -4,6 +4,9 @@ registry's, links that lead somewhere, and a length a user reads."""
 import re
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from derivations.verdicts import markdown_table, registry
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,3 +66,28 @@ def test_readme_links_resolve() -> None:
 
 def test_readme_is_for_users_not_a_manual() -> None:
     assert len(_text().splitlines()) <= 200
+
+
+def _points(name: str) -> tuple[np.ndarray, np.ndarray]:
+    table = np.loadtxt(ROOT / "examples" / name, comments="#", usecols=range(1, 6), ndmin=2)
+    return table[:, :2], table[:, 2:]
+
+
+def test_readme_python_quick_start_runs_on_the_examples(capsys: pytest.CaptureFixture[str]) -> None:
+    m = re.search(r"### Solving resections\n.*?```python\n(.*?)\n```", _text(), re.S)
+    assert m, "README has no Python quick start"
+    image_points, object_points = _points("three_points.txt")
+    more_image_points, more_object_points = _points("eight_points.txt")
+    names = {
+        "image_points": image_points,
+        "object_points": object_points,
+        "images": np.stack([image_points] * 2),
+        "objects": np.stack([object_points] * 2),
+        "more_image_points": more_image_points,
+        "more_object_points": more_object_points,
+        "camera_constant": 152.4,
+    }
+    exec(compile(m.group(1), "README.md", "exec"), names)
+    assert len(names["poses"]) == 4 and names["fit"].converged  # as examples/ documents
+    assert names["batch"].count.tolist() == [4, 4]
+    assert capsys.readouterr().out  # the snippet prints what it promises
