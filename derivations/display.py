@@ -3,7 +3,10 @@
 The notebooks set each printed equation (``printed.latex``) beside its sympy derivation and
 print the verdict of the comparison. These helpers build the LaTeX and the verdict text
 (``*_latex``, ``verdict_text``: plain strings, testable without a kernel) and display them
-(``side_by_side``, ``show``, ``show_labelled``, ``report``). Only this module of
+(``side_by_side``, ``show``, ``show_labelled``, ``report``). ``show_quote`` sets a printed
+equation in the paper's own LaTeX (:mod:`derivations.printed_latex`) with its misprints in red,
+the corrected form in green and the Hungarian sentence that introduces it; ``show_system``
+splits a wide system into aligned blocks of readable size. Only this module of
 ``derivations`` imports IPython, so the library itself needs no Jupyter.
 """
 
@@ -12,8 +15,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import sympy as sp
-from IPython.display import Math, display
+from IPython.display import Markdown, Math, display
 
+from derivations import printed_latex
 from derivations.verdicts import Verdict
 
 #: Longest corrected form (LaTeX characters) ``report`` prints before cutting it with "…".
@@ -82,3 +86,66 @@ def verdict_text(v: Verdict) -> str:
 def report(v: Verdict) -> None:
     """Print a verdict: equation, verdict, why, and how sympy proved it."""
     print(verdict_text(v))
+
+
+#: Longest LaTeX (characters) one displayed block of ``show_system`` may have.
+BLOCK_CHARS = 1400
+
+
+def quote_markdown(number: str) -> str:
+    """The paper's sentence before equation ``number`` (Hungarian, verbatim) and its English."""
+    q = printed_latex.quote(number)
+    return f"> *{q.hungarian}*\n>\n> English: {q.english}"
+
+
+def printed_math(number: str) -> str:
+    """Equation ``number`` as printed (the paper's LaTeX), misprinted terms in red, numbered."""
+    return rf"{printed_latex.highlighted(number)} \qquad ({number})"
+
+
+def corrected_math(number: str) -> str:
+    """Equation ``number`` in the paper's layout with its misprints corrected (in green)."""
+    return rf"{printed_latex.corrected(number)} \qquad ({number}^\ast)"
+
+
+def show_quote(number: str) -> None:
+    """Display eq. ``number`` as printed: the introducing sentence, the paper's LaTeX with the
+    misprinted terms in red and, for an erratum, the corrected form (green) below it."""
+    q = printed_latex.quote(number)
+    display(Markdown(quote_markdown(number)))
+    display(Math(printed_math(number)))
+    if q.misprints:
+        display(Markdown(f"Corrected (eq. {number}*, the corrections in green):"))
+        display(Math(corrected_math(number)))
+
+
+def system_blocks(rows: Iterable[tuple[str, str]], limit: int = BLOCK_CHARS) -> list[str]:
+    """Rows (lhs LaTeX, rhs LaTeX) as ``aligned`` blocks of at most ``limit`` characters each
+    (a single longer row gets a block of its own)."""
+    blocks: list[list[str]] = [[]]
+    size = 0
+    for lhs, rhs in rows:
+        row = f"{lhs} &= {rhs}"
+        if blocks[-1] and size + len(row) > limit:
+            blocks.append([])
+            size = 0
+        blocks[-1].append(row)
+        size += len(row) + 4
+    return [r"\begin{aligned} " + r" \\ ".join(b) + r" \end{aligned}" for b in blocks if b]
+
+
+def show_system(rows: Iterable[tuple[str, str | sp.Basic]], limit: int = BLOCK_CHARS) -> None:
+    """Display ``lhs = rhs`` rows aligned at "=", in blocks of at most ``limit`` characters."""
+    pairs = [(lhs, as_latex(rhs)) for lhs, rhs in rows]
+    for block in system_blocks(pairs, limit):
+        display(Math(block))
+
+
+def verdict_markdown(v: Verdict) -> str:
+    """A verdict as one Markdown line: equation, verdict in bold, why."""
+    return f"**eq. {v.equation} — {v.verdict}.** {v.why}"
+
+
+def show_verdict(v: Verdict) -> None:
+    """Display a verdict as Markdown (``verdict_markdown``)."""
+    display(Markdown(verdict_markdown(v)))

@@ -81,3 +81,44 @@ def test_the_library_does_not_import_ipython_without_display() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_quote_markdown_gives_the_hungarian_sentence_and_its_translation() -> None:
+    text = display.quote_markdown("11")
+    assert "További egyszerűsítések után az alábbi egyenletek adódnak:" in text
+    assert "English: After further simplifications" in text
+
+
+def test_printed_math_is_the_paper_latex_with_red_misprints_and_its_number() -> None:
+    assert display.printed_math("11").endswith(r"\qquad (11)")
+    assert r"{\color{red}{(y_i - \lambda_j)^2}}" in display.printed_math("11")
+    assert r"\color" not in display.printed_math("12")
+    assert r"{\color{green}{(\lambda_i - \lambda_j)^2}}" in display.corrected_math("11")
+
+
+def test_show_quote_adds_the_corrected_form_only_for_errata(shown: list[object]) -> None:
+    display.show_quote("12")
+    assert [type(o).__name__ for o in shown] == ["Markdown", "Math"]
+    shown.clear()
+    display.show_quote("9")
+    assert [type(o).__name__ for o in shown] == ["Markdown", "Math", "Markdown", "Math"]
+    assert r"\color{green}" in shown[3].data
+
+
+def test_system_blocks_split_long_systems_and_keep_every_row() -> None:
+    rows = [(f"f_{k}", "x" * 50) for k in range(10)]
+    blocks = display.system_blocks(rows, limit=130)
+    assert len(blocks) == 5
+    assert all(len(b) < 130 + 40 for b in blocks)
+    assert sum(b.count("&=") for b in blocks) == 10
+    assert blocks[0].startswith(r"\begin{aligned} f_0 &= ")
+
+
+def test_show_system_displays_sympy_rows_aligned(shown: list[object]) -> None:
+    display.show_system([("y", x**2), ("w", r"\alpha")])
+    assert [m.data for m in shown] == [r"\begin{aligned} y &= x^{2} \\ w &= \alpha \end{aligned}"]
+
+
+def test_verdict_markdown_sets_the_verdict_in_bold() -> None:
+    v = Verdict("12", "holds", "p", None, "Grunert's system")
+    assert display.verdict_markdown(v) == "**eq. 12 — holds.** Grunert's system"
