@@ -87,6 +87,7 @@ from numpy.typing import ArrayLike, NDArray
 from resection import compiled
 from resection._generated import kernels as k
 from resection._validation import finite_array, positive_int, real_array
+from resection.camera import Camera, solver_input
 from resection.classical import collinearity
 from resection.pose import Pose
 from resection.quartic import quartic_roots
@@ -716,11 +717,12 @@ def _solve_with(name: str, image: Array, objects: Array, z: Array, threads: int 
 def p3p_batch(
     image_points: ArrayLike,
     object_points: ArrayLike,
-    camera_constant: ArrayLike,
+    camera_constant: ArrayLike | None = None,
     principal_point: ArrayLike = (0.0, 0.0),
     *,
     backend: str = "auto",
     threads: int = 1,
+    camera: Camera | None = None,
 ) -> P3PBatch:
     """Solve N P3P problems at once.
 
@@ -731,8 +733,13 @@ def p3p_batch(
     "numpy" (the vectorised generated kernels; the switches of this module, such as
     :data:`ROTATION` and :data:`HALF_TURN_REMEDY`, act on this one only). ``threads`` > 1
     (compiled backend only) splits the batch into that many parts solved in parallel (the C
-    loop releases the GIL); the results are the same bit for bit.
+    loop releases the GIL); the results are the same bit for bit. ``camera``
+    (:class:`resection.Camera`) replaces ``camera_constant`` and ``principal_point``: the
+    image points are then its measurements (e.g. pixels), undistorted and converted to eq. 1.
     """
+    image_points, camera_constant, principal_point = solver_input(
+        camera, image_points, camera_constant, principal_point
+    )
     image = finite_array(image_points, "image_points", (None, 3, 2))
     n = image.shape[0]
     objects = finite_array(object_points, "object_points", (n, 3, 3))
@@ -805,10 +812,11 @@ def condition(rotation: Array, centre: Array, objects: Array, z: float) -> float
 def p3p(
     image_points: ArrayLike,
     object_points: ArrayLike,
-    camera_constant: float,
+    camera_constant: float | None = None,
     principal_point: ArrayLike = (0.0, 0.0),
     *,
     backend: str = "auto",
+    camera: Camera | None = None,
 ) -> list[Pose]:
     """Every physically valid pose (all λ > 0) of one P3P problem, by increasing λ1.
 
@@ -818,8 +826,11 @@ def p3p(
     coincident points, numerically parallel rays or collinear object points.
     Each pose carries ``condition`` (:func:`condition`, computed on first access): the pose
     is determined by the data to about ``condition`` × the data's relative precision.
-    ``backend`` as in :func:`p3p_batch`.
+    ``backend`` and ``camera`` as in :func:`p3p_batch`.
     """
+    image_points, camera_constant, principal_point = solver_input(
+        camera, image_points, camera_constant, principal_point
+    )
     image = finite_array(image_points, "image_points", (3, 2))
     objects = finite_array(object_points, "object_points", (3, 3))
     z = finite_array(camera_constant, "camera_constant", ())

@@ -28,6 +28,9 @@ from resection._validation import real_array
 
 Array = NDArray[np.float64]
 
+#: Default | |q| − 1 | accepted from quaternions read from text (printed to ~8 digits).
+TEXT_QUATERNION_TOLERANCE = 1e-6
+
 #: The fixed axis flip between eq. 1's image frame and the OpenCV/PoseLib camera frame.
 AXIS_FLIP = np.diag([1.0, -1.0, -1.0])
 
@@ -129,12 +132,21 @@ class Pose:
         return rotations.matrix_to_quaternion(rc), t
 
     @classmethod
-    def from_poselib(cls, q: ArrayLike, t: ArrayLike | None = None) -> Pose:
-        """The pose of PoseLib's ``CameraPose`` (pass the object, or q and t)."""
+    def from_poselib(
+        cls, q: ArrayLike, t: ArrayLike | None = None, *, tol: float = TEXT_QUATERNION_TOLERANCE
+    ) -> Pose:
+        """The pose of PoseLib's ``CameraPose`` (pass the object, or q and t) — equally the
+        COLMAP conversion: an ``images.txt`` line's QW QX QY QZ and TX TY TZ are q = (w, x, y, z)
+        of R_c and t with x_cam = R_c X + t (world to camera, +z forward, y down).
+
+        ``tol`` bounds | |q| − 1 |: a quaternion within it is normalised, one beyond it is a
+        ``ValueError``. The default, :data:`TEXT_QUATERNION_TOLERANCE` (1e-6), admits printed
+        values (COLMAP writes about 9e-8 off unit length) and still catches a wrong column.
+        """
         if t is None and hasattr(q, "q") and hasattr(q, "t"):
             q, t = q.q, q.t
         if t is None:
             raise ValueError("t: required unless a CameraPose is given")
         tt = _vector3(t, "t")
-        rc = rotations.quaternion_to_matrix(real_array(q, "q").reshape(-1))
+        rc = rotations.quaternion_to_matrix(real_array(q, "q").reshape(-1), tol=tol)
         return cls(*from_camera_frame(rc, tt))

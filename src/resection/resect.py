@@ -48,9 +48,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from resection import rotations
 from resection._validation import positive_int
+from resection.camera import Camera, solver_input
 from resection.classical import (
     Resection,
     collinearity,
+    column_norms,
     design_matrix,
     image_residuals,
     object_spread,
@@ -69,7 +71,16 @@ ANGLE_TOLERANCE = 1e-9
 CENTRE_TOLERANCE = 1e-9
 HALVINGS = 4
 THRESHOLD = 1e-3
-RANSAC_ITERATIONS = 200
+#: Upper bound on the random triples drawn (the adaptive rule usually stops far earlier).
+RANSAC_ITERATIONS = 1000
+#: Probability of having drawn at least one all-inlier triple when the search stops.
+CONFIDENCE = 0.999
+#: Triples solved and scored together per step of the search.
+CHUNK = 32
+#: Rounds of refine → re-select inliers after the search.
+LO_ROUNDS = 4
+#: The mirror image must fit this many times more points to be called the data's real frame.
+MIRROR_FACTOR = 2.0
 
 
 # ------------------------------------------------------------------------ reprojection
@@ -138,11 +149,32 @@ def _candidates(
 def _fit(
     rotation: Array, centre: Array, image: Array, objects: Array, z: float
 ) -> tuple[Array, float]:
-    """Residuals (n, 2) at the pose and their sum of squares (inf if a point is behind)."""
-    residuals, lam = image_residuals(rotation, centre, image, objects, z)
+    """Residuals (n, 2) at the pose and their sum of squares (inf if a point is behind):
+    eq. 1 as :func:`resection.classical.image_residuals`, for one pose by plain matrix
+    products (the generic batched form costs more than the rest of a Gauss–Newton step)."""
+    u = (objects - centre) @ rotation  # Rᵀ (X − X0), row by row
+    lam = -u[:, 2] / z
     if not np.all(lam > 0):
-        return residuals, np.inf
-    return residuals, float(np.sum(residuals**2))
+        return image - u[:, :2], np.inf
+    residuals = image - u[:, :2] / lam[:, None]
+    return residuals, float(np.vdot(residuals, residuals))
+
+
+def _step(jac: Array, rhs: Array) -> Array:
+    """Gauss–Newton Δp for J Δp ≈ r from the normal equations of the column-equilibrated J
+    (metres and radians mix): a 6 × 6 solve, far cheaper than an SVD of the 2n × 6 matrix.
+    Their squared condition only limits the step's own relative accuracy; the fixed point is
+    set by the residuals, which are exact. Falls back to the SVD when the 6 × 6 is singular.
+    NaN where J or r is not finite."""
+    if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(rhs))):
+        return np.full(jac.shape[1], np.nan)
+    norms = column_norms(jac)
+    an = jac / norms
+    try:
+        step = np.linalg.solve(an.T @ an, an.T @ rhs)
+    except np.linalg.LinAlgError:
+        return solve_normal(jac, rhs)
+    return step / norms
 
 
 def _local_design_matrix(rotation: Array, centre: Array, objects: Array, z: float) -> Array:
@@ -172,7 +204,7 @@ def refine(
     residuals, cost = _fit(rotation, centre, image, objects, z)
     for it in range(1, max_iterations + 1):
         a = _local_design_matrix(rotation, centre, objects, z)
-        step = solve_normal(a, residuals.reshape(-1))
+        step = _step(a, residuals.reshape(-1))
         if not np.all(np.isfinite(step)):
             return rotation, centre, it - 1, False
         small = (
@@ -208,35 +240,166 @@ def _check_positive(value: float, name: str) -> float:
     return v
 
 
+def _check_confidence(value: float) -> float:
+    v = _check_positive(value, "confidence")
+    if not v < 1:
+        raise ValueError("confidence: must be in (0, 1)")
+    return v
+
+
+def _squared_errors(rots: Array, cens: Array, image: Array, objects: Array, z: float) -> Array:
+    """Squared reprojection errors (m, n) of every candidate at every point, inf behind the
+    camera: u = Rᵀ(X − X0) as one batched matrix product (objects @ R − X0 @ R)."""
+    u = objects @ rots - np.einsum("mi,mij->mj", cens, rots)[:, None, :]  # (m, n, 3)
+    w = u[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = -z / w  # 1/λ: x = −z u₁/u₃, y = −z u₂/u₃
+        e2 = (image[:, 0] - u[..., 0] * scale) ** 2 + (image[:, 1] - u[..., 1] * scale) ** 2
+    return np.where((w < 0) & np.isfinite(e2), e2, np.inf)
+
+
+def required_draws(inlier_fraction: float, confidence: float) -> float:
+    """Samples of three needed to draw one all-inlier triple with probability ``confidence``
+    when a fraction ``inlier_fraction`` of the points are inliers: log(1 − p) / log(1 − w³)."""
+    w3 = inlier_fraction**3
+    if w3 >= 1.0:
+        return 1.0
+    if w3 <= 0.0:
+        return np.inf
+    return float(np.log1p(-confidence) / np.log1p(-w3))
+
+
+def _ransac_search(
+    image: Array,
+    objects: Array,
+    z: float,
+    thr2: float,
+    confidence: float,
+    max_draws: int,
+    rng: np.random.Generator,
+    backend: str,
+) -> tuple[Array, Array, NDArray[np.bool_], int]:
+    """Best P3P candidate over random triples drawn in chunks of :data:`CHUNK`, scored all at
+    once (:func:`_squared_errors`), until the adaptive rule :func:`required_draws` is met at the
+    best inlier fraction so far, or ``max_draws`` triples. Returns (R, X0, inliers, draws);
+    R is ``None`` if no triple gave a pose."""
+    n = image.shape[0]
+    best = (-1, np.inf)
+    rotation = centre = inliers = None
+    draws = 0
+    while draws < max_draws:
+        count = min(CHUNK, max_draws - draws)
+        triples = _random_triples(n, count, rng)
+        draws += count
+        triples = triples[triple_scores(image, objects, z, triples) > 0]
+        rots, cens = _candidates(image, objects, z, triples, backend)
+        if rots.shape[0]:
+            e2 = _squared_errors(rots, cens, image, objects, z)
+            inl = e2 <= thr2
+            counts = inl.sum(axis=1)
+            sse = np.where(inl, e2, 0.0).sum(axis=1)
+            k = int(np.lexsort((sse, -counts))[0])
+            if (counts[k], -sse[k]) > (best[0], -best[1]):
+                best = (int(counts[k]), float(sse[k]))
+                rotation, centre, inliers = rots[k], cens[k], inl[k]
+        if best[0] > 0 and draws >= required_draws(best[0] / n, confidence):
+            break
+    return rotation, centre, inliers, draws
+
+
+def _local_optimisation(
+    rotation: Array,
+    centre: Array,
+    image: Array,
+    objects: Array,
+    z: float,
+    thr2: float,
+    inliers: NDArray[np.bool_],
+    max_iterations: int,
+) -> tuple[Array, Array, NDArray[np.bool_], int, bool]:
+    """Refine on the inliers and re-select them at the refined pose, until the set no longer
+    changes (at most :data:`LO_ROUNDS` rounds): the local optimisation of LO-RANSAC."""
+    iterations, converged = 0, True
+    for rounds in range(1, LO_ROUNDS + 1):
+        rotation, centre, more, converged = refine(
+            rotation, centre, image[inliers], objects[inliers], z, max_iterations
+        )
+        iterations += more
+        if rounds == LO_ROUNDS:
+            break  # (the pose stays the least-squares pose of the inliers returned)
+        again = _squared_errors(rotation[None], centre[None], image, objects, z)[0] <= thr2
+        if again.sum() < 4 or np.array_equal(again, inliers):
+            break
+        inliers = again
+    return rotation, centre, inliers, iterations, converged
+
+
+def _mirror_check(
+    image: Array,
+    objects: Array,
+    z: float,
+    thr2: float,
+    found: int,
+    confidence: float,
+    max_draws: int,
+    seed: int,
+    backend: str,
+) -> None:
+    """``ValueError`` when the mirror image (y → −y) has far more inliers than the data: the
+    signature of y-down pixel coordinates passed as eq. 1's y-up image coordinates."""
+    mirrored = image * np.array([1.0, -1.0])
+    rng = np.random.default_rng(seed)
+    *_, inl, _ = _ransac_search(mirrored, objects, z, thr2, confidence, max_draws, rng, backend)
+    other = 0 if inl is None else int(inl.sum())
+    if other >= MIRROR_FACTOR * found and other >= image.shape[0] / 2:
+        raise ValueError(
+            f"image_points: the mirror image (y → −y) fits {other} points, the data only {found}"
+            ": the y axis points down (pixel rows?); eq. 1 needs y up — pass "
+            "camera=resection.Camera(fx, fy, cx, cy, y_axis='down') or negate y"
+        )
+
+
 def resect(
     image_points: ArrayLike,
     object_points: ArrayLike,
-    camera_constant: float,
+    camera_constant: float | None = None,
     principal_point: ArrayLike = (0.0, 0.0),
     ransac: bool = False,
     *,
     threshold: float | None = None,
     ransac_iterations: int = RANSAC_ITERATIONS,
+    confidence: float = CONFIDENCE,
     seed: int = 0,
     refine_pose: bool = True,
     max_iterations: int = MAX_ITERATIONS,
     backend: str = "auto",
+    camera: Camera | None = None,
 ) -> Resection:
     """Space resection from n ≥ 4 points (route in the module docstring).
 
     ``image_points`` (n, 2) image coordinates, ``object_points`` (n, 3), ``camera_constant``
     z > 0, ``principal_point`` (x0, y0); convention of eq. 1 (image vector (x − x0, y − y0, −z),
-    R image → object). ``ransac=True`` rejects blunders (``threshold`` in image units,
-    default 0.001 z, and only with ``ransac=True``; ``ransac_iterations`` triples drawn with
-    ``seed``). ``refine_pose=False`` returns the best direct (P3P) pose unrefined
-    (``iterations`` = 0). ``backend`` of the P3P step, as in :func:`resection.p3p_batch`.
+    R image → object). ``camera`` (:class:`resection.Camera`) replaces ``camera_constant`` and
+    ``principal_point``: ``image_points`` are then its measurements (e.g. pixels with y down),
+    undistorted and converted to eq. 1 first. ``ransac=True`` rejects blunders (``threshold``
+    in image units — pixels for a pixel camera — default :data:`THRESHOLD` × z, i.e. 1 mrad
+    of view angle, and only with ``ransac=True``; triples drawn with ``seed`` until one
+    all-inlier triple has been drawn with probability ``confidence`` at the best inlier
+    fraction found, at most ``ransac_iterations``). ``refine_pose=False`` returns the best
+    direct (P3P) pose unrefined (``iterations`` = 0). ``backend`` of the P3P step, as in
+    :func:`resection.p3p_batch`.
 
     Returns a :class:`~resection.classical.Resection` (``rotation``, ``centre``, ``scales``,
     ``residuals`` (n, 2) for all points, ``sigma0``, ``covariance``, ``iterations``,
     ``converged``, ``inliers``). Raises ``ValueError`` naming the argument for bad shapes,
-    n < 4, non-finite values, z ≤ 0, collinear object points, bad options, or when no
-    triple yields a pose with every point in front of the camera.
+    n < 4, non-finite values, z ≤ 0, collinear object points, bad options, when no
+    triple yields a pose with every point in front of the camera, or (``ransac=True``) when
+    fewer than half the points are inliers and the mirror image of the data fits far better
+    (y-down pixel coordinates passed as eq. 1's y-up ones).
     """
+    image_points, camera_constant, principal_point = solver_input(
+        camera, image_points, camera_constant, principal_point
+    )
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
     n = image.shape[0]
     max_iterations = positive_int(max_iterations, "max_iterations")
@@ -247,34 +410,35 @@ def resect(
 
     if not ransac and threshold is not None:  # (silently ignoring it would hide a mistake)
         raise ValueError("threshold: only used with ransac=True")
+    iterations, converged = 0, True
     if ransac:
         thr = THRESHOLD * z if threshold is None else _check_positive(threshold, "threshold")
         draws = positive_int(ransac_iterations, "ransac_iterations")
-        triples = _random_triples(n, draws, rng)
-        triples = triples[triple_scores(image, objects, z, triples) > 0]
-        rots, cens = _candidates(image, objects, z, triples, backend)
-        if rots.shape[0] == 0:
+        conf = _check_confidence(confidence)
+        rotation, centre, inliers, _ = _ransac_search(
+            image, objects, z, thr * thr, conf, draws, rng, backend
+        )
+        if rotation is None:
             raise ValueError("image_points: no random triple gave a P3P pose")
-        err = _errors(rots, cens, image, objects, z)
-        inl = err <= thr
-        count = inl.sum(axis=1)
-        sse = np.where(inl, err, 0.0) ** 2
-        order = np.lexsort((sse.sum(axis=1), -count))
-        best = int(order[0])
-        inliers = inl[best]
         if inliers.sum() < 4:
             raise ValueError(
                 f"threshold: only {int(inliers.sum())} points within {thr:g} of the best pose"
             )
-        rotation, centre = rots[best], cens[best]
+        if inliers.sum() < n / 2:
+            _mirror_check(image, objects, z, thr * thr, int(inliers.sum()), conf, draws, seed,
+                          backend)  # fmt: skip
+        if refine_pose:
+            rotation, centre, inliers, iterations, converged = _local_optimisation(
+                rotation, centre, image, objects, z, thr * thr, inliers, max_iterations
+            )
     else:
         triples = _all_triples(n, rng)
         score = triple_scores(image, objects, z, triples)
         order = np.argsort(-score, kind="stable")
         best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
         rots, cens = _candidates(image, objects, z, best_triples, backend)
-        err = _errors(rots, cens, image, objects, z) if rots.shape[0] else np.zeros((0, n))
-        rms = np.sqrt(np.mean(err**2, axis=1)) if rots.shape[0] else np.zeros(0)
+        e2 = _squared_errors(rots, cens, image, objects, z) if rots.shape[0] else np.zeros((0, n))
+        rms = np.sqrt(np.mean(e2, axis=1)) if rots.shape[0] else np.zeros(0)
         if rots.shape[0] == 0 or not np.isfinite(rms.min()):
             raise ValueError(
                 "image_points: no P3P pose on the best triples has every point in front of "
@@ -283,28 +447,18 @@ def resect(
         best = int(np.argmin(rms))
         rotation, centre = rots[best], cens[best]
         inliers = np.ones(n, dtype=bool)
-
-    iterations, converged = 0, True
-    if refine_pose:
-        rotation, centre, iterations, converged = refine(
-            rotation, centre, image[inliers], objects[inliers], z, max_iterations
-        )
-    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
-    if refine_pose and ransac:
-        again = _point_errors(residuals, lam) <= thr
-        if again.sum() >= 4 and not np.array_equal(again, inliers):
-            inliers = again
-            rotation, centre, more, converged = refine(
-                rotation, centre, image[inliers], objects[inliers], z, max_iterations
+        if refine_pose:
+            rotation, centre, iterations, converged = refine(
+                rotation, centre, image, objects, z, max_iterations
             )
-            iterations += more
-            residuals, lam = image_residuals(rotation, centre, image, objects, z)  # new pose
+
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
     jac = design_matrix(rotation, centre, objects[inliers], z)
     sigma0, cov = precision(residuals[inliers], jac)
     return Resection(
         rotation=rotation,
         centre=centre,
-        scales=tuple(float(v) for v in lam),
+        scales=tuple(lam.tolist()),
         residuals=residuals,
         sigma0=sigma0,
         covariance=cov,

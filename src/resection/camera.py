@@ -1,0 +1,234 @@
+"""A camera model for real images: pixel intrinsics, Brown–Conrady distortion, eq. 1's frame.
+
+Eq. 1 takes *photogrammetric image coordinates*: x right, y **up**, the camera looking along
+−z, camera constant z, principal point (x0, y0). Pixel coordinates of OpenCV, COLMAP and most
+image software put the origin at the top-left corner with u right and v (the row) **down**,
+the camera looking along +z. :class:`Camera` states which of the two a set of measurements
+uses (``y_axis``, no default) and converts them to eq. 1's coordinates:
+
+============  =====================  =====================  ===========================
+frame         x                      y                      viewing direction
+============  =====================  =====================  ===========================
+pixels        u right                v down (``"down"``)    +z (OpenCV, COLMAP)
+eq. 1         x right                y up (``"up"``)        −z (photogrammetry, Bundler)
+============  =====================  =====================  ===========================
+
+Conversion (:meth:`Camera.image_coordinates`): the *distorted normalised* coordinates
+(x̃, ỹ) = ((u − cx)/fx, (v − cy)/fy) of the measurement's own frame are undistorted to
+(x̂, ŷ) (:meth:`Camera.undistort`), and eq. 1's reduced image coordinates are
+
+    x = fx · x̂,   y = ∓ fx · ŷ   (− for ``y_axis="down"``, + for ``"up"``),   z = fx,
+
+i.e. the ray (x̂, ±ŷ, 1) of the pinhole scaled to the camera constant fx, principal point at
+the origin. A y-down measurement read as y-up is the mirror image of the scene, so the
+distinction is never guessed.
+
+Distortion (Brown–Conrady, OpenCV's formula and coefficient order k1, k2, p1, p2, k3), in the
+normalised coordinates of the measurement's frame (as the lens was calibrated):
+
+    r² = x² + y²,   radial = 1 + k1 r² + k2 r⁴ + k3 r⁶,
+    x̃ = x · radial + 2 p1 x y + p2 (r² + 2 x²),
+    ỹ = y · radial + p1 (r² + 2 y²) + 2 p2 x y.
+
+Undistortion inverts it by Newton's method on the 2 × 2 Jacobian (quadratic convergence, all
+points at once) and *checks* the result: every point must map back to its measurement within
+``tolerance`` pixels with a positive Jacobian determinant (inside the field where the model is
+one-to-one); otherwise ``ValueError``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from resection._validation import finite_array, real_array
+
+Array = NDArray[np.float64]
+
+Y_AXES = ("down", "up")
+#: Default bound (pixels) on |distort(undistort(p)) − p| accepted by :meth:`Camera.undistort`.
+UNDISTORT_TOLERANCE = 1e-9
+UNDISTORT_ITERATIONS = 50
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Intrinsics of one camera: focal lengths ``fx``, ``fy`` and principal point ``cx``,
+    ``cy`` (in the measurement unit, usually pixels), ``y_axis`` of the measurements ("down":
+    OpenCV/COLMAP pixels, v grows downward; "up": photogrammetric image coordinates), and the
+    Brown–Conrady coefficients ``k1``, ``k2``, ``k3`` (radial), ``p1``, ``p2`` (tangential) in
+    OpenCV's convention (module docstring). Photogrammetric cameras: :meth:`photogrammetric`.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    k1: float = 0.0
+    k2: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    k3: float = 0.0
+    y_axis: str = field(kw_only=True)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == "y_axis":
+                continue
+            value = float(finite_array(getattr(self, f.name), f.name, ()))
+            object.__setattr__(self, f.name, value)
+        if not (self.fx > 0 and self.fy > 0):
+            raise ValueError("fx, fy: focal lengths must be positive")
+        if self.y_axis not in Y_AXES:
+            raise ValueError(
+                f"y_axis: must be 'down' (pixels) or 'up' (eq. 1), not {self.y_axis!r}"
+            )
+
+    @classmethod
+    def photogrammetric(
+        cls,
+        camera_constant: float,
+        principal_point: ArrayLike = (0.0, 0.0),
+        *,
+        k1: float = 0.0,
+        k2: float = 0.0,
+        k3: float = 0.0,
+        p1: float = 0.0,
+        p2: float = 0.0,
+    ) -> Camera:
+        """A camera measured in eq. 1's image coordinates (y up): fx = fy = z, (cx, cy) =
+        (x0, y0)."""
+        pp = finite_array(principal_point, "principal_point", (2,))
+        z = camera_constant
+        return cls(z, z, pp[0], pp[1], k1, k2, p1, p2, k3, y_axis="up")
+
+    # ------------------------------------------------------------------- eq. 1's frame
+
+    @property
+    def camera_constant(self) -> float:
+        """z of eq. 1 for :meth:`image_coordinates` (= fx, so x stays in measurement units)."""
+        return self.fx
+
+    @property
+    def distorted(self) -> bool:
+        return any((self.k1, self.k2, self.k3, self.p1, self.p2))
+
+    def image_coordinates(
+        self, points: ArrayLike, *, tolerance: float = UNDISTORT_TOLERANCE
+    ) -> Array:
+        """Eq. 1's reduced image coordinates (…, 2) (principal point at the origin, y up,
+        camera constant :attr:`camera_constant`) of measurements ``points`` (…, 2)."""
+        p = _points(points, "image_points")
+        flat = p.reshape(-1, 2)
+        norm = np.stack([(flat[:, 0] - self.cx) / self.fx, (flat[:, 1] - self.cy) / self.fy], -1)
+        ideal = self.undistort(norm, tolerance=tolerance)
+        sign = -1.0 if self.y_axis == "down" else 1.0
+        out = np.stack([self.fx * ideal[:, 0], sign * self.fx * ideal[:, 1]], axis=-1)
+        return out.reshape(p.shape)
+
+    def measurements(self, image: ArrayLike) -> Array:
+        """Inverse of :meth:`image_coordinates`: the measurements (…, 2) in this camera's frame
+        (distortion applied) of eq. 1's reduced image coordinates ``image`` (…, 2)."""
+        xy = _points(image, "image")
+        flat = xy.reshape(-1, 2)
+        sign = -1.0 if self.y_axis == "down" else 1.0
+        norm = np.stack([flat[:, 0] / self.fx, sign * flat[:, 1] / self.fx], axis=-1)
+        d = self.distort(norm)
+        out = np.stack([self.cx + self.fx * d[:, 0], self.cy + self.fy * d[:, 1]], axis=-1)
+        return out.reshape(xy.shape)
+
+    # -------------------------------------------------------------------- distortion
+
+    def distort(self, normalised: ArrayLike) -> Array:
+        """Brown–Conrady: distorted normalised coordinates (…, 2) of ideal ones (module
+        docstring's formula)."""
+        q = real_array(normalised, "normalised")
+        x, y = q[..., 0], q[..., 1]
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        dx = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
+        dy = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
+        return np.stack([dx, dy], axis=-1)
+
+    def _jacobian(self, x: Array, y: Array) -> tuple[Array, Array, Array, Array]:
+        """∂(x̃, ỹ)/∂(x, y) of :meth:`distort`, element by element."""
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        dradial = self.k1 + r2 * (2.0 * self.k2 + 3.0 * self.k3 * r2)  # d radial / d r²
+        a = radial + 2.0 * x * x * dradial + 2.0 * self.p1 * y + 6.0 * self.p2 * x
+        b = 2.0 * x * y * dradial + 2.0 * self.p1 * x + 2.0 * self.p2 * y
+        d = radial + 2.0 * y * y * dradial + 6.0 * self.p1 * y + 2.0 * self.p2 * x
+        return a, b, b, d
+
+    def undistort(
+        self,
+        distorted: ArrayLike,
+        *,
+        tolerance: float = UNDISTORT_TOLERANCE,
+        max_iterations: int = UNDISTORT_ITERATIONS,
+    ) -> Array:
+        """Ideal normalised coordinates (…, 2) whose :meth:`distort` is ``distorted``.
+
+        Newton's method from x = x̃; converged when every point reproduces its measurement
+        within ``tolerance`` pixels (normalised error × min(fx, fy)) with a positive Jacobian
+        determinant. ``ValueError`` naming the first point that does not (outside the field
+        where the lens model is one-to-one, or a non-convergent iteration).
+        """
+        target = real_array(distorted, "distorted")
+        if not self.distorted:
+            return target.astype(float, copy=True)
+        t = target.reshape(-1, 2)
+        x, y = t[:, 0].copy(), t[:, 1].copy()
+        scale = min(self.fx, self.fy)
+        with np.errstate(all="ignore"):
+            for _ in range(max_iterations):
+                e = self.distort(np.stack([x, y], -1)) - t
+                if np.all(np.abs(e) * scale <= 1e-3 * tolerance):
+                    break
+                a, b, c, d = self._jacobian(x, y)
+                det = a * d - b * c
+                x = x - (d * e[:, 0] - b * e[:, 1]) / det
+                y = y - (a * e[:, 1] - c * e[:, 0]) / det
+            e = self.distort(np.stack([x, y], -1)) - t
+            a, b, c, d = self._jacobian(x, y)
+            bad = ~((np.abs(e).max(axis=1) * scale <= tolerance) & (a * d - b * c > 0))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"image_points: undistortion of point {i + 1} did not converge within "
+                f"{tolerance:g} px (outside the field where the distortion model is one-to-one?)"
+            )
+        return np.stack([x, y], -1).reshape(target.shape)
+
+
+def _points(value: ArrayLike, name: str) -> Array:
+    p = real_array(value, name)
+    if p.ndim < 1 or p.shape[-1] != 2:
+        raise ValueError(f"{name}: expected shape (..., 2), got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError(f"{name}: contains non-finite values")
+    return p
+
+
+def solver_input(
+    camera: Camera | None,
+    image_points: ArrayLike,
+    camera_constant: float | None,
+    principal_point: ArrayLike,
+) -> tuple[ArrayLike, float, ArrayLike]:
+    """(image points, z, principal point) for the solvers: with a ``camera``, eq. 1's reduced
+    image coordinates of the measurements, its camera constant and (0, 0); without, the
+    arguments as given (``camera_constant`` then required)."""
+    if camera is None:
+        if camera_constant is None:
+            raise ValueError("camera_constant: required unless camera= is given")
+        return image_points, camera_constant, principal_point
+    if not isinstance(camera, Camera):
+        raise ValueError(f"camera: expected a resection.Camera, got {type(camera).__name__}")
+    if camera_constant is not None:
+        raise ValueError("camera_constant: give either camera= or camera_constant, not both")
+    if np.any(real_array(principal_point, "principal_point") != 0):
+        raise ValueError("principal_point: given by camera= (its cx, cy); leave it out")
+    return camera.image_coordinates(image_points), camera.camera_constant, (0.0, 0.0)
