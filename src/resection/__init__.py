@@ -42,3 +42,6 @@ from resection.classical import Resection, resect_classical  # noqa: E402  (issu
 from resection.resect import resect  # noqa: E402  (n-point resection, issue 8)
 
 __all__ += ["Resection", "resect", "resect_classical"]
+from resection.camera import Camera  # noqa: E402  (pixel intrinsics, distortion)
+
+__all__ += ["Camera"]

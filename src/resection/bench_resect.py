@@ -73,7 +73,7 @@ def synthetic_view(
     objects = centre + lam[:, None] * rays @ rotation.T  # eq. 1
     observed = pixels + rng.normal(scale=noise, size=pixels.shape)
     good = np.ones(n, dtype=bool)
-    bad = rng.permutation(n)[: int(round(outliers * n))]
+    bad = rng.permutation(n)[: round(outliers * n)]
     good[bad] = False
     observed[bad] = rng.uniform((0, 0), size, (bad.size, 2))
     return View(observed, objects, Pose(rotation, centre), good)

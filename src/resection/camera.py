@@ -183,17 +183,27 @@ class Camera:
         x, y = t[:, 0].copy(), t[:, 1].copy()
         scale = min(self.fx, self.fy)
         with np.errstate(all="ignore"):
-            for _ in range(max_iterations):
-                e = self.distort(np.stack([x, y], -1)) - t
-                if np.all(np.abs(e) * scale <= 1e-3 * tolerance):
+            active = np.arange(t.shape[0])
+            for _ in range(max_iterations):  # (each point stops on its own: batch-independent)
+                xa, ya = x[active], y[active]
+                e = self.distort(np.stack([xa, ya], -1)) - t[active]
+                going = np.abs(e).max(axis=1) * scale > 1e-3 * tolerance
+                if not going.any():
                     break
-                a, b, c, d = self._jacobian(x, y)
+                active, xa, ya, e = active[going], xa[going], ya[going], e[going]
+                a, b, c, d = self._jacobian(xa, ya)
                 det = a * d - b * c
-                x = x - (d * e[:, 0] - b * e[:, 1]) / det
-                y = y - (a * e[:, 1] - c * e[:, 0]) / det
+                x[active] = xa - (d * e[:, 0] - b * e[:, 1]) / det
+                y[active] = ya - (a * e[:, 1] - c * e[:, 0]) / det
             e = self.distort(np.stack([x, y], -1)) - t
             a, b, c, d = self._jacobian(x, y)
-            bad = ~((np.abs(e).max(axis=1) * scale <= tolerance) & (a * d - b * c > 0))
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+            # inside the field: the map is locally one-to-one (det > 0) and does not carry the
+            # point through the centre (radial factor > 0: the folded branch beyond the
+            # maximum of r · radial(r) also has det > 0)
+            inside = (a * d - b * c > 0) & (radial > 0)
+            bad = ~((np.abs(e).max(axis=1) * scale <= tolerance) & inside)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise ValueError(

@@ -54,7 +54,7 @@ from typing import TextIO
 
 import numpy as np
 
-from resection import rotations
+from resection import cli_model, rotations
 from resection.p3p import p3p
 from resection.pose import Pose
 from resection.resect import resect
@@ -282,6 +282,7 @@ def _parser() -> argparse.ArgumentParser:
         "--principal-point", metavar=("X0", "Y0"), nargs=2, type=float, help="overrides the file"
     )
     s.add_argument("--json", action="store_true", help="machine-readable output")
+    cli_model.add_parser(sub)
     return p
 
 
@@ -359,6 +360,8 @@ def main(
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse has printed the usage message
         return EXIT_BAD_INPUT if exc.code else EXIT_OK
+    if args.command == "model":
+        return cli_model.run(args, stdout, stderr)
     try:
         return solve(args, stdout, stderr, stdin)
     except InputError as exc:
