@@ -92,14 +92,16 @@ def read(path: Path, *, rotation_tolerance: float = TEXT_ROTATION_TOLERANCE) -> 
     cameras: list[tuple[Camera, Pose] | None] = []
     for _ in range(n_cam):
         where, (fl, k1, k2) = src.numbers(3, "f k1 k2")
-        rows = [src.numbers(3, "a row of R")[1] for _ in range(3)]
+        rows = [src.numbers(3, "a row of R") for _ in range(3)]
         _, t = src.numbers(3, "t")
         if fl == 0:
             cameras.append(None)
             continue
         if fl < 0:
             raise FormatError(f"{where}: focal length must be positive, got {fl:g}")
-        r_b = _rotation(rows, where, max(rotation_tolerance, ORTHONORMALITY_TOLERANCE))
+        r_b = _rotation(
+            [row for _, row in rows], rows[0][0], max(rotation_tolerance, ORTHONORMALITY_TOLERANCE)
+        )
         pose = Pose(r_b.T, -r_b.T @ np.array(t))
         cameras.append((Camera(fl, fl, 0.0, 0.0, k1, k2, y_axis="up"), pose))
     meas: list[list] = [[] for _ in range(n_cam)]
