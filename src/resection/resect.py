@@ -24,18 +24,33 @@ Route (:func:`resect`):
    the cost at the rounding level, where the comparison would decide by the last bits (and
    did: the iteration count then depended on which P3P backend gave the start).
 
-With ``ransac=True`` (for data with blunders) step 1 draws ``ransac_iterations`` random
-triples (``numpy.random.default_rng(seed)``, so deterministic), solves them all at once, and
-keeps the candidate with the most points whose reprojection error is ≤ ``threshold``
-(default :data:`THRESHOLD` × z, i.e. 1 mrad of view angle; ties: smaller sum of squared
-errors of the inliers); refinement uses the inliers, the inlier set is re-evaluated once at
-the refined pose (and refined again if it changed).
+With ``ransac=True`` (for data with blunders), step 1 is a search over random triples
+(``numpy.random.default_rng(seed)``, so deterministic): they are drawn :data:`CHUNK` at a
+time, solved together (:func:`resection.p3p_batch`), and every candidate pose is scored
+against every point at once (:func:`_squared_errors`, one batched matrix product); a point is
+an inlier when its reprojection error is ≤ ``threshold`` (default :data:`THRESHOLD` × z,
+i.e. 1 mrad of view angle; ties: smaller sum of squared errors of the inliers). The search
+stops as soon as, at the best inlier fraction w found so far, an all-inlier triple has been
+drawn with probability ``confidence`` (:func:`required_draws`: log(1 − p) / log(1 − w³)),
+or after ``ransac_iterations`` triples. Then the local optimisation
+(:func:`_local_optimisation`, as in LO-RANSAC): Gauss–Newton on the inliers, inliers
+re-selected at the refined pose, repeated until the set is stable (at most
+:data:`LO_ROUNDS` rounds). When fewer than half the points are inliers, the same search is
+run on the mirror image (y → −y) of the data: if that fits :data:`MIRROR_FACTOR` times as
+many points (and at least half), the data are y-down pixel coordinates given as eq. 1's
+y-up ones, and ``resect`` raises ``ValueError`` instead of returning the reflected pose.
+(For object points on a plane the mirror image is explained exactly by the pose reflected
+in that plane, so there the mistake cannot be seen in the residuals: it is prevented by
+:class:`resection.Camera`'s explicit ``y_axis``.)
 
-Residuals everywhere (scoring, refinement, result) are :func:`resection.classical.image_residuals`
-of eq. 1, computed once per pose: the refinement's right-hand side is the residual vector of
-the cost evaluation that accepted the pose; the result's residuals (all points) are also the
-ones σ0 (redundancy 2n − 6) and the covariance of (X0, Y0, Z0, ω, φ, κ) are formed from, over
-the points used (the inliers), by :func:`resection.classical.precision`.
+Residuals are those of eq. 1 everywhere: the search and the local optimisation score by
+:func:`_squared_errors` and the refinement by :func:`_fit` (the same projection as
+:func:`resection.classical.image_residuals`, written as plain matrix products for one or many
+poses); the refinement's right-hand side is the residual vector of the cost evaluation that
+accepted the pose. The result's residuals (all points) are
+:func:`resection.classical.image_residuals` at the returned pose, and σ0 (redundancy 2n − 6)
+and the covariance of (X0, Y0, Z0, ω, φ, κ) are formed from them, over the points used (the
+inliers), by :func:`resection.classical.precision`.
 """
 
 from __future__ import annotations
