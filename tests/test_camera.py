@@ -128,7 +128,8 @@ def test_camera_keyword_conflicts(kwargs: dict, match: str) -> None:
         resection.resect(view.pixels, view.objects, **kwargs)
 
 
-def test_y_down_pixels_passed_as_eq1_coordinates_are_caught() -> None:
+@pytest.mark.parametrize("threshold", [None, 2.0])
+def test_y_down_pixels_passed_as_eq1_coordinates_are_caught(threshold: float | None) -> None:
     # The silent case: OpenCV pixels with principal_point=(cx, cy) and ransac=True. The data
     # are the mirror image of what eq. 1 expects: RANSAC finds a reflected pose for a minority
     # of the points; the mirror image fits nearly all, and resect says so.
@@ -136,8 +137,10 @@ def test_y_down_pixels_passed_as_eq1_coordinates_are_caught() -> None:
     view = synthetic_view(300, np.random.default_rng(5), cam, noise=0.5, outliers=0.1)
     with pytest.raises(ValueError, match=r"^image_points: the mirror image \(y → −y\) fits"):
         resection.resect(view.pixels, view.objects, 1000.0, (640.0, 480.0), ransac=True,
-                         threshold=2.0)  # fmt: skip
-    good = resection.resect(view.pixels, view.objects, camera=cam, ransac=True, threshold=2.0)
-    assert good.converged and good.inliers.sum() >= 260
+                         threshold=threshold)  # fmt: skip
+    good = resection.resect(view.pixels, view.objects, camera=cam, ransac=True, threshold=threshold)
+    # (default threshold 1 mrad = 1 px here: it keeps ~86 % of the 270 good points at 0.5 px
+    # noise per axis, 1 − exp(−2))
+    assert good.converged and good.inliers.sum() >= (260 if threshold else 220)
     c = (np.trace(good.rotation.T @ view.pose.rotation) - 1) / 2
     assert np.degrees(np.arccos(min(1.0, c))) < 0.05
