@@ -62,12 +62,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from resection import rotations
+from resection._generated.classical import collinearity as _collinearity
 from resection._validation import positive_int
 from resection.camera import Camera, solver_input
 from resection.classical import (
     Resection,
-    collinearity,
-    column_norms,
     design_matrix,
     image_residuals,
     object_spread,
@@ -92,6 +91,10 @@ RANSAC_ITERATIONS = 1000
 CONFIDENCE = 0.999
 #: Triples solved and scored together per step of the search.
 CHUNK = 32
+#: With more than twice this many points, candidates are first scored on this many (a fixed
+#: random subset) and only the :data:`PRESCORE_KEEP` best of each chunk on all points.
+PRESCORE_POINTS = 100
+PRESCORE_KEEP = 4
 #: Rounds of refine → re-select inliers after the search.
 LO_ROUNDS = 4
 #: The mirror image must fit this many times more points to be called the data's real frame.
@@ -176,17 +179,22 @@ def _fit(
 
 
 def _step(jac: Array, rhs: Array) -> Array:
-    """Gauss–Newton Δp for J Δp ≈ r from the normal equations of the column-equilibrated J
-    (metres and radians mix): a 6 × 6 solve, far cheaper than an SVD of the 2n × 6 matrix.
-    Their squared condition only limits the step's own relative accuracy; the fixed point is
-    set by the residuals, which are exact. Falls back to the SVD when the 6 × 6 is singular.
-    NaN where J or r is not finite."""
+    """Gauss–Newton Δp for J Δp ≈ r from the normal equations, equilibrated by the column
+    norms √diag(JᵀJ) (metres and radians mix): a 6 × 6 solve, far cheaper than an SVD of the
+    2n × 6 matrix. Their squared condition only limits the step's own relative accuracy; the
+    fixed point is set by the residuals, which are exact. Where JᵀJ over- or underflows
+    (coordinates near 1e±150) or is singular: the SVD route of
+    :func:`resection.classical.solve_normal`. NaN where J or r is not finite."""
     if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(rhs))):
         return np.full(jac.shape[1], np.nan)
-    norms = column_norms(jac)
-    an = jac / norms
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        normal = jac.T @ jac
+        d = np.diag(normal)
+        if not (np.all(np.isfinite(normal)) and np.all(d > 1e-280)):
+            return solve_normal(jac, rhs)
+    norms = np.sqrt(d)
     try:
-        step = np.linalg.solve(an.T @ an, an.T @ rhs)
+        step = np.linalg.solve(normal / np.outer(norms, norms), (jac.T @ rhs) / norms)
     except np.linalg.LinAlgError:
         return solve_normal(jac, rhs)
     return step / norms
@@ -194,11 +202,14 @@ def _step(jac: Array, rhs: Array) -> Array:
 
 def _local_design_matrix(rotation: Array, centre: Array, objects: Array, z: float) -> Array:
     """(2n, 6) Jacobian of the image coordinates with respect to (ΔX0 in object space, δω, δφ,
-    δκ of R ← R · R_X(δω) R_Y(δφ) R_Z(δκ)): the generated kernel evaluated at δ = 0 in the
-    camera frame X' = Rᵀ(X − X0), pose (0, I) — no gimbal lock."""
-    zero = np.zeros(3)
-    _, _, jac = collinearity((objects - centre) @ rotation, zero, zero, z)
-    a = jac.reshape(-1, 6).copy()
+    δκ of R ← R · R_X(δω) R_Y(δφ) R_Z(δκ)): the generated kernel evaluated at δ = 0
+    (cos = 1, sin = 0) in the camera frame X' = Rᵀ(X − X0), pose (0, I) — no gimbal lock."""
+    d = (objects - centre) @ rotation
+    out = _collinearity(d[:, 0], d[:, 1], d[:, 2], z, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
+    a = np.empty((d.shape[0], 12))
+    for k, column in enumerate(out[3:]):  # (constant entries come back as scalars)
+        a[:, k] = column
+    a = a.reshape(-1, 6)  # rows x, y of each point, as residuals.reshape(-1)
     a[:, :3] = a[:, :3] @ rotation.T  # ∂/∂X0 in object space: X0' = Rᵀ ΔX0
     return a
 
@@ -302,12 +313,22 @@ def _ransac_search(
     best = (-1, np.inf)
     rotation = centre = inliers = None
     draws = 0
+    subset = (
+        rng.choice(n, min(n, PRESCORE_POINTS), replace=False) if n > 2 * PRESCORE_POINTS else None
+    )
     while draws < max_draws:
         count = min(CHUNK, max_draws - draws)
         triples = _random_triples(n, count, rng)
         draws += count
         triples = triples[triple_scores(image, objects, z, triples) > 0]
         rots, cens = _candidates(image, objects, z, triples, backend)
+        if rots.shape[0] > PRESCORE_KEEP and n > 2 * PRESCORE_POINTS:
+            # preemptive scoring: all candidates on a fixed random subset of the points, the
+            # most promising few on all of them (a wrong pose fits few of the subset too)
+            sub = _squared_errors(rots, cens, image[subset], objects[subset], z)
+            inl_sub = (sub <= thr2).sum(axis=1)
+            keep = np.argsort(-inl_sub, kind="stable")[:PRESCORE_KEEP]
+            rots, cens = rots[keep], cens[keep]
         if rots.shape[0]:
             e2 = _squared_errors(rots, cens, image, objects, z)
             inl = e2 <= thr2
