@@ -43,8 +43,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _angle_degrees(a: np.ndarray, b: np.ndarray) -> float:
-    c = (np.trace(a.T @ b) - 1.0) / 2.0
-    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+    """Angle of the rotation aᵀb, as atan2(sin, cos) (acos of the trace alone loses all digits
+    below ~1e-8 rad)."""
+    m = a.T @ b
+    sin = 0.5 * math.hypot(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])
+    return math.degrees(math.atan2(sin, (np.trace(m) - 1.0) / 2.0))
 
 
 def _one(img: ImageData, threshold: float | None) -> dict:
