@@ -12,8 +12,10 @@ pixel camera, f = 1000 px, object points 4–12 m in front, 0.5 px Gaussian nois
   and confidence (``--confidence``).
 
 Reported per method: the median time per view, the ratio resect / OpenCV of the medians, and
-the median rotation (degrees) and centre (m) errors against the true pose. Timing is wall
-clock (``time.perf_counter``) of each call, best of ``--repeat`` runs of the whole set.
+the RMS over the views of the rotation (degrees) and centre (m) errors against the true pose
+(both methods end in least squares on their inliers, so per view they differ by chance).
+Timing is wall clock (``time.perf_counter``) of each call; of ``--repeat`` runs of the whole
+set the one with the smallest median is kept, per method.
 """
 
 from __future__ import annotations
@@ -116,7 +118,7 @@ def solve_opencv(view: View, ransac: bool, threshold: float, confidence: float) 
 def _run(
     solver: Callable[..., Pose], views: list[View], ransac: bool, thr: float, conf: float
 ) -> tuple[float, float, float]:
-    """(median seconds, median rotation error in degrees, median centre error in m)."""
+    """(median seconds, RMS rotation error in degrees, RMS centre error in m) over the views."""
     times, rot, cen = [], [], []
     for v in views:
         t0 = time.perf_counter()
@@ -124,7 +126,8 @@ def _run(
         times.append(time.perf_counter() - t0)
         rot.append(_angle(pose.rotation, v.pose.rotation))
         cen.append(float(np.linalg.norm(pose.centre - v.pose.centre)))
-    return float(np.median(times)), float(np.median(rot)), float(np.median(cen))
+    rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (rot, cen))
+    return float(np.median(times)), *rms
 
 
 def run(
