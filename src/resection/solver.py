@@ -91,6 +91,7 @@ from numpy.typing import ArrayLike, NDArray
 from resection import compiled
 from resection._generated import kernels as k
 from resection._validation import finite_array, positive_int, real_array
+from resection.camera import Camera, solver_input
 from resection.options import DEFAULT, P3POptions, resolve
 from resection.pose import Pose
 from resection.quartic import quartic_roots
@@ -837,12 +838,13 @@ def _solve_with(
 def p3p_batch(
     image_points: ArrayLike,
     object_points: ArrayLike,
-    camera_constant: ArrayLike,
+    camera_constant: ArrayLike | None = None,
     principal_point: ArrayLike = (0.0, 0.0),
     *,
     backend: str = "auto",
     threads: int = 1,
     options: P3POptions | None = None,
+    camera: Camera | None = None,
 ) -> P3PBatch:
     """Solve N P3P problems at once.
 
@@ -857,6 +859,9 @@ def p3p_batch(
     parts solved in parallel (the C loop releases the GIL); the results are the same bit for
     bit.
     """
+    image_points, camera_constant, principal_point = solver_input(
+        camera, image_points, camera_constant, principal_point
+    )
     opts = resolve(options)
     image = finite_array(image_points, "image_points", (None, 3, 2))
     n = image.shape[0]
@@ -907,11 +912,12 @@ def _sine(a: list[float], b: list[float]) -> float:
 def p3p(
     image_points: ArrayLike,
     object_points: ArrayLike,
-    camera_constant: float,
+    camera_constant: float | None = None,
     principal_point: ArrayLike = (0.0, 0.0),
     *,
     backend: str = "auto",
     options: P3POptions | None = None,
+    camera: Camera | None = None,
 ) -> list[Pose]:
     """Every physically valid pose (all λ > 0) of one P3P problem, by increasing λ1.
 
@@ -921,8 +927,11 @@ def p3p(
     coincident points, numerically parallel rays or collinear object points.
     Each pose carries ``condition`` (:func:`resection.condition.condition`, computed on first
     access): the pose is determined by the data to about ``condition`` × the data's relative
-    precision. ``backend`` and ``options`` as in :func:`p3p_batch`.
+    precision. ``backend``, ``options`` and ``camera`` as in :func:`p3p_batch`.
     """
+    image_points, camera_constant, principal_point = solver_input(
+        camera, image_points, camera_constant, principal_point
+    )
     opts = resolve(options)
     image = finite_array(image_points, "image_points", (3, 2))
     objects = finite_array(object_points, "object_points", (3, 3))
