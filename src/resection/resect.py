@@ -310,6 +310,7 @@ def _ransac_search(
     max_draws: int,
     rng: np.random.Generator,
     backend: str,
+    options: P3POptions | None = None,
 ) -> tuple[Array, Array, NDArray[np.bool_], int]:
     """Best P3P candidate over random triples drawn in chunks of :data:`CHUNK`, scored all at
     once (:func:`_squared_errors`), until the adaptive rule :func:`required_draws` is met at the
@@ -327,7 +328,7 @@ def _ransac_search(
         triples = _random_triples(n, count, rng)
         draws += count
         triples = triples[triple_scores(image, objects, z, triples) > 0]
-        rots, cens = _candidates(image, objects, z, triples, backend)
+        rots, cens = _candidates(image, objects, z, triples, backend, options)
         if rots.shape[0] > PRESCORE_KEEP and n > 2 * PRESCORE_POINTS:
             # preemptive scoring: all candidates on a fixed random subset of the points, the
             # most promising few on all of them (a wrong pose fits few of the subset too)
@@ -386,12 +387,15 @@ def _mirror_check(
     max_draws: int,
     seed: int,
     backend: str,
+    options: P3POptions | None = None,
 ) -> None:
     """``ValueError`` when the mirror image (y → −y) has far more inliers than the data: the
     signature of y-down pixel coordinates passed as eq. 1's y-up image coordinates."""
     mirrored = image * np.array([1.0, -1.0])
     rng = np.random.default_rng(seed)
-    *_, inl, _ = _ransac_search(mirrored, objects, z, thr2, confidence, max_draws, rng, backend)
+    *_, inl, _ = _ransac_search(
+        mirrored, objects, z, thr2, confidence, max_draws, rng, backend, options
+    )
     other = 0 if inl is None else int(inl.sum())
     if other >= MIRROR_FACTOR * found and other >= image.shape[0] / 2:
         raise ValueError(
@@ -469,7 +473,7 @@ def resect(
             )
         if inliers.sum() < n / 2:
             _mirror_check(image, objects, z, thr * thr, int(inliers.sum()), conf, draws, seed,
-                          backend)  # fmt: skip
+                          backend, options)  # fmt: skip
         if refine_pose:
             rotation, centre, inliers, iterations, converged = _local_optimisation(
                 rotation, centre, image, objects, z, thr * thr, inliers, max_iterations
