@@ -7,22 +7,23 @@ never copied). ``optional=True``: without a C compiler the install still succeed
 generated source is compiled in (``SOURCE_DIGEST``) so that a build older than the source
 is refused at import (see ``resection.compiled``).
 
-Flags: ``-std=c99`` (the language the export is tested in, tests/test_c_export.py; ISO mode
-also keeps GCC from contracting a*b+c into FMAs where the target has them, so results round
-like the numpy path) and ``-O3`` (CPython's default for extensions, and CMake's Release level):
+Paths and flags come from the generated ``src/resection/_generated/build.py`` (run by path:
+no numpy needed here), the one place they are defined; see the reasons given there.
+``-std=c99`` is the language the export is tested in (tests/test_c_export.py) and ``-O3`` is
 about 7 % faster than ``-O2`` here and bit-identical to it (tests/test_compiled.py compares the
-extension with the ``-O2`` export bit for bit). Never ``-ffast-math`` (it would break the
-isfinite checks and the rounding-sensitive numerics) nor ``-march=native`` (a wheel or shared
-install would crash on older CPUs).
+extension with the ``-O2`` export bit for bit).
 """
 
 import hashlib
+import runpy
 from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-GENERATED = "src/resection/_generated/c/resection_p3p.c"
+PACKAGE = "src/resection/_generated"
+BUILD = runpy.run_path(str(Path(__file__).parent / PACKAGE / "build.py"))
+GENERATED = f"{PACKAGE}/{BUILD['SOURCE']}"
 DIGEST = hashlib.sha256((Path(__file__).parent / GENERATED).read_bytes()).hexdigest()
 
 
@@ -33,8 +34,9 @@ class BuildExt(build_ext):
         msvc = self.compiler.compiler_type == "msvc"
         for ext in self.extensions:
             # (after CPython's CFLAGS on the command line, so these win)
-            ext.extra_compile_args = ["/O2"] if msvc else ["-std=c99", "-O3"]
-            ext.libraries = [] if msvc else ["m"]  # sqrt, cbrt, ...: libm where it is separate
+            flags = BUILD["MSVC_CFLAGS"] if msvc else BUILD["EXTENSION_CFLAGS"]
+            ext.extra_compile_args = list(flags)
+            ext.libraries = [] if msvc else list(BUILD["LIBRARIES"])
         super().build_extensions()
 
 
@@ -43,7 +45,7 @@ setup(
         Extension(
             "resection._p3p_c",
             sources=["src/resection/_p3p_ext.c", GENERATED],
-            include_dirs=["src/resection/_generated/c"],
+            include_dirs=[f"{PACKAGE}/{BUILD['C_DIR']}"],
             # unquoted: 64 hex digits are one preprocessing token, stringified in C
             # (no shell/command-line quoting of '"' on any platform)
             define_macros=[("RESECTION_P3P_SOURCE_DIGEST", DIGEST)],

@@ -21,7 +21,7 @@ from eq. 1 (:func:`derivations.collinearity.collinearity`'s model, ``symbols.ima
   X = X0 + ΔX); :func:`reduction_check` proves that X0 then drops out and that the centre
   columns of the design matrix are −∂(x, y)/∂ΔX.
 
-The generator (:mod:`derivations.codegen_classical`) prints them in the reduced coordinates,
+The generator (:mod:`derivations.codegen.classical`) prints them in the reduced coordinates,
 with the sines and cosines of the three angles as inputs (one evaluation per iteration, not
 per point). Reduced, because the derived expressions are partly expanded (X sin φ − X0 sin φ,
 from ``sympy.solve``), which cancels at UTM-sized coordinates (X ≈ 5e5 m).
@@ -403,55 +403,6 @@ def timings(trials: int, seed: int = 3, repeat: int = 3) -> dict[str, float]:
         best = min(best, (time.perf_counter() - t0) / trials)
     out["P3P batched (per problem)"] = best
     return out
-
-
-def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, float]:
-    """Arithmetic operations (sympy.count_ops after CSE) of the generated kernels.
-
-    ``P3P, one triple``: scale_system + eliminant + object_dual_basis once, then per real
-    root (up to four, all four counted) back_substitution + one scale_residual + one
-    newton_step + alignment + mean_centre (the C solver's kernels) + the hand-written
-    Newton–Schulz orthonormalisation (``alignment.orthonormalisation`` counted the same way,
-    plus 11 for its defect) — the quartic root finder and the other validity checks are
-    hand-written and not counted, and the solver takes further Newton steps where a root's
-    residual demands it, so this is a lower bound.
-
-    ``direct (n points)``: ``triples`` P3P solves plus the reprojection of up to
-    4·``triples`` candidates at n points (≈ 20 ops per point, estimated).
-
-    ``classical (per iteration)``: the collinearity kernel at n points plus the normal
-    equations (AᵀA and Aᵀl of a 2n × 6 system: 108 n) and a 6 × 6 Cholesky solve (≈ 144) —
-    the last two estimated by formula, not counted. ``classical`` multiplies by
-    ``iterations``.
-    """
-    from derivations import alignment
-    from derivations import codegen as cg
-    from derivations import codegen_classical as cc
-
-    k = {kern.name: kern.op_count for kern in cg.kernels()}
-    per_root = sum(
-        k[name]
-        for name in (
-            "back_substitution",
-            "scale_residual",
-            "newton_step",
-            "alignment",
-            "mean_centre",
-        )
-    )
-    step = alignment.orthonormalisation()
-    reps, reduced = sp.cse(list(step), optimizations="basic", order="canonical")
-    per_root += sum(sp.count_ops(e) for _, e in reps) + sum(sp.count_ops(e) for e in reduced)
-    per_root += 11  # the defect: six absolute values and five additions
-    one = k["scale_system"] + k["eliminant"] + k["object_dual_basis"] + 4 * per_root
-    direct = triples * one + 4 * triples * n * 20
-    per_iteration = n * (cc.kernel().op_count + 108) + 144
-    return {
-        "P3P, one triple": float(one),
-        f"direct ({n} points)": float(direct),
-        "classical, per iteration": float(per_iteration),
-        f"classical ({iterations:g} iterations)": float(per_iteration * iterations),
-    }
 
 
 def opencv_resection(image, objects, z: float, guess=None):

@@ -5,6 +5,7 @@ loaded with ctypes)."""
 from __future__ import annotations
 
 import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -99,27 +100,84 @@ def test_bad_input_gives_no_solution(solve) -> None:
     assert len(solve(image, np.zeros((3, 3)), 1.0)[0]) == 0
 
 
-def test_driver_constants_equal_the_numpy_backend() -> None:
-    """The C driver's tolerances are typed in the template (derivations.codegen.C_DRIVER) and
-    in resection.p3p / resection.quartic: both backends must use the same values."""
+DRIVER = (
+    Path(__file__).resolve().parents[1] / "derivations" / "codegen" / "c" / "resection_p3p_driver.c"
+)
+
+
+def test_driver_compiles_on_its_own_with_warnings_as_errors(tmp_path: Path) -> None:
+    """The hand-written driver is a real C file: against the generated kernels header (which
+    the export has in place of its #include) it compiles cleanly by itself."""
+    from derivations import codegen
+
+    (tmp_path / "resection_p3p_kernels.h").write_text(codegen.c_kernels_header())
+    cmd = [c_export.compiler(), *c_export.CFLAGS, "-Werror", f"-I{tmp_path}"]
+    cmd += [f"-I{c_export.SOURCE_DIR}", "-c", str(DRIVER), "-o", str(tmp_path / "driver.o")]
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert res.returncode == 0 and not res.stderr.strip(), res.stderr
+
+
+def _functions(text: str) -> dict[str, int]:
+    """Function name -> number of lines (signature to closing brace) of C at file scope."""
+    out, name, start = {}, None, 0
+    for n, line in enumerate(text.splitlines()):
+        match = re.match(r"^(?:static )?(?:int|double|void) (\w+)\(", line)
+        if match:
+            name, start = match.group(1), n
+        elif line == "}" and name:
+            out[name], name = n - start + 1, None
+    return out
+
+
+def test_driver_is_split_into_the_named_stages() -> None:
+    lengths = _functions(DRIVER.read_text())
+    stages = ("rp3p_normalise", "rp3p_candidates", "rp3p_polish", "rp3p_rotation", "rp3p_collect")
+    assert set(stages) <= set(lengths), set(stages) - set(lengths)
+    assert max(lengths.values()) <= 60, lengths
+    assert lengths["resection_p3p_scales"] <= 30  # a sequence of stage calls
+
+
+def test_driver_addresses_kernel_arrays_by_generated_offsets() -> None:
+    text = DRIVER.read_text()
+    assert not re.findall(r"\[\d+ *\+", text)  # no in[9 + i]
+    for buffer in ("in", "ain", "cin", "q0", "trial", "data", "gd", "sides", "quad", "qin"):
+        assert not re.findall(rf"\b{buffer}\[\d", text), buffer  # no in[28], cin[9]
+    assert not re.findall(r"\d+e-\d+", text)  # every tolerance is a generated constant
+
+
+def test_layout_offsets_are_the_kernels_inputs_and_outputs() -> None:
+    from derivations import codegen
+    from derivations.codegen.c_backend import BLOCKS
+
+    defines = dict(re.findall(r"^#define (RP3P_\w+) (\S+)$", c_export.SOURCE.read_text(), re.M))
+    for kern in codegen.c_kernels():
+        for side, names in (("IN", kern.input_names), ("OUT", kern.output_names)):
+            prefix = f"RP3P_{kern.name.upper()}_{side}"
+            assert int(defines[f"{prefix}_SIZE"]) == len(names)
+            for i, name in enumerate(names):
+                assert int(defines[f"{prefix}_{name}"]) == i, (prefix, name)
+            for block, members in BLOCKS.items():
+                if f"{prefix}_{block}" in defines:
+                    at = int(defines[f"{prefix}_{block}"])
+                    assert tuple(names[at : at + len(members)]) == members, (prefix, block)
+    # every offset the driver names exists (an undefined macro would be 0 in its #if checks)
+    assert set(re.findall(r"\bRP3P_\w+", DRIVER.read_text())) <= set(defines)
+
+
+def test_shared_constants_reach_both_drivers() -> None:
+    """Defined once (derivations.codegen.constants), emitted into _generated/constants.py and
+    as #defines into C; the numpy drivers use the generated values."""
     import importlib
 
-    p3p_module = importlib.import_module("resection.p3p")
+    from derivations.codegen.constants import SOLVER
     from resection import quartic
-    from resection._generated import kernels
+    from resection._generated import constants, kernels
 
+    p3p_module = importlib.import_module("resection.p3p")
     defines = dict(re.findall(r"^#define RP3P_(\w+) (\S+)$", c_export.SOURCE.read_text(), re.M))
-    required = {  # the driver's tolerances (a literal typed inline instead would escape this)
-        "NEWTON_STEPS", "EXTRA_NEWTON_STEPS", "CONVERGED_TOLERANCE", "RESIDUAL_TOLERANCE",
-        "ACCEPT_STEP_TOLERANCE", "ORTHOGONALITY_TOLERANCE", "BACKWARD_LIMIT", "MIN_SCALE_RATIO",
-        "TWIN", "DUPLICATE_TOLERANCE", "NEAR_REAL", "STEP_TOLERANCE",
-        "FALLBACK_INDEX",
-    }  # fmt: skip
-    assert required <= set(defines), required - set(defines)
-    for name, value in defines.items():  # each C constant has its numpy twin, equal
-        owner = kernels if name == "FALLBACK_INDEX" else quartic
-        owner = owner if hasattr(owner, name) else p3p_module
-        assert hasattr(owner, name), f"RP3P_{name} has no numpy counterpart"
-        assert float(value) == float(getattr(owner, name)), name
-    # the C driver has the alignment route only: the numpy default must be the same
-    assert p3p_module.ROTATION == "alignment"
+    for c in SOLVER:
+        assert getattr(constants, c.name) == c.value, c.name
+        assert defines[c.name] == repr(c.value), c.name
+        owner = quartic if hasattr(quartic, c.name) else p3p_module
+        assert getattr(owner, c.name) == c.value, f"{owner.__name__}.{c.name}"
+    assert int(defines["FALLBACK_INDEX"]) == kernels.FALLBACK_INDEX

@@ -16,11 +16,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-SOURCE_DIR = Path(__file__).resolve().parent / "_generated" / "c"
-SOURCE = SOURCE_DIR / "resection_p3p.c"
-HEADER = SOURCE_DIR / "resection_p3p.h"
+from resection._generated import build as _build
+
+_GENERATED = Path(__file__).resolve().parent / "_generated"
+#: The generated C export (paths and flags from ``_generated/build.py``).
+SOURCE_DIR = _GENERATED / _build.C_DIR
+SOURCE = _GENERATED / _build.SOURCE
+HEADER = _GENERATED / _build.HEADER
 #: The flags the C export is required to compile cleanly with.
-CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic")
+CFLAGS = _build.STRICT_CFLAGS
 
 
 def compiler() -> str | None:
@@ -37,7 +41,8 @@ def build(directory: Path, *, extra: tuple[str, ...] = ()) -> Path:
     if cc is None:
         raise RuntimeError("no C compiler found (set CC or install cc)")
     out = Path(directory) / "libresection_p3p.so"
-    cmd = [cc, *CFLAGS, "-fPIC", "-shared", *extra, str(SOURCE), "-o", str(out), "-lm"]
+    libs = [f"-l{lib}" for lib in _build.LIBRARIES]
+    cmd = [cc, *CFLAGS, "-fPIC", "-shared", *extra, str(SOURCE), "-o", str(out), *libs]
     res = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if res.returncode != 0 or res.stderr.strip():
         raise RuntimeError(f"{' '.join(cmd)} failed or warned:\n{res.stderr}")

@@ -25,12 +25,13 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from resection._generated import build as _build
 from resection._validation import positive_int, real_array
 
 Array = NDArray[np.float64]
 
 #: The generated C source shipped as package data, which the extension must be built from.
-SOURCE = Path(__file__).resolve().parent / "_generated" / "c" / "resection_p3p.c"
+SOURCE = Path(__file__).resolve().parent / "_generated" / _build.SOURCE
 
 _SLOTS = np.arange(4)
 _loaded: tuple[ModuleType | None, str] | None = None

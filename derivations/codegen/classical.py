@@ -1,4 +1,4 @@
-"""Generator of ``src/resection/_generated/classical.py``: the collinearity kernel (issue 8).
+"""Generator of ``src/resection/_generated/classical.py``: the collinearity kernel.
 
 One numpy kernel, ``collinearity``, vectorised over points: for object points given in the
 reduced coordinates (ΔX, ΔY, ΔZ) = (X − X0, Y − Y0, Z − Z0) and one rotation it returns the
@@ -11,8 +11,8 @@ has proved that allowed. Reduced inputs keep the kernel accurate at UTM-sized co
 derived expressions contain expanded terms like X sin φ − X0 sin φ). The angles enter through
 their sines and cosines.
 
-The printer, CSE, header and formatting are those of :mod:`derivations.codegen` (imported,
-not copied). :func:`outputs` maps the target path to its full text.
+The printer, CSE, banner and formatting are those of the P3P kernels (imported, not copied).
+:func:`outputs` maps the target path to its full text.
 """
 
 from __future__ import annotations
@@ -21,12 +21,16 @@ from functools import cache
 from pathlib import Path
 
 from derivations import classical as cl
-from derivations import codegen as cg
 from derivations import symbols as s
+from derivations.codegen.banner import banner
+from derivations.codegen.kernel import Kernel
+from derivations.codegen.names import GENERATED
+from derivations.codegen.numpy_backend import numpy_function
+from derivations.codegen.printers import NumpyPrinter, ruff_format
 from derivations.exact import is_zero
 
-TARGET = cg.GENERATED / "classical.py"
-GENERATOR = "derivations.codegen_classical"
+TARGET = GENERATED / "classical.py"
+GENERATOR = "derivations.codegen.classical"
 
 #: Kernel input order: reduced object point X − X0, camera constant, cosines, sines.
 INPUTS = (
@@ -38,13 +42,13 @@ INPUTS = (
 
 
 @cache
-def kernel() -> cg.Kernel:
+def kernel() -> Kernel:
     """The ``collinearity`` kernel (projection, scale factor, design matrix), reduced."""
     invariance, chain = cl.reduction_check()
     if not (is_zero(invariance) and is_zero(chain)):
         raise RuntimeError("the collinearity equations do not reduce to X - X0")
     outputs = [(n, cl.to_trig_symbols(cl.reduced(e))) for n, e in cl.kernel_outputs()]
-    return cg.Kernel(
+    return Kernel(
         "collinearity",
         "Computed image coordinates, scale factor and design matrix of the collinearity equations",
         "eq. 1 with R = R_X(omega) R_Y(phi) R_Z(kappa) solved for x, y "
@@ -59,14 +63,13 @@ def kernel() -> cg.Kernel:
 def numpy_source() -> str:
     """The generated module's text (ruff-formatted, byte-identical on every run)."""
     k = kernel()
-    function = cg.numpy_function(k, cg._NumpyPrinter())
-    head = [line.replace("# ", "", 1) for line in cg._header_lines("#")[:2]]
-    head[0] = head[0].replace(f"({cg.GENERATOR})", f"({GENERATOR})")
-    out = ['"""Collinearity equations in omega-phi-kappa and their design matrix (issue 8).']
-    out.append("")
-    out += head
-    out.append("Source: eq. 1 of Zavoti's paper with R = R_X(omega) R_Y(phi) R_Z(kappa)")
-    out.append("(image -> object); derivations.classical.")
+    function = numpy_function(k, NumpyPrinter())
+    sources = (
+        "Source: eq. 1 of Zavoti's paper with R = R_X(omega) R_Y(phi) R_Z(kappa)",
+        "(image -> object); derivations.classical.",
+    )
+    out = ['"""Collinearity equations in omega-phi-kappa and their design matrix.', ""]
+    out += banner(GENERATOR, sources)
     out.append("")
     out.append("Inputs broadcast together (reduced object points X - X0 as arrays over points,")
     out.append("the rotation as scalars); every output has the broadcast shape. Op counts are")
@@ -79,7 +82,7 @@ def numpy_source() -> str:
     out.append("")
     out.append("")
     out += function
-    return cg._ruff_format("\n".join(out).rstrip() + "\n", TARGET)
+    return ruff_format("\n".join(out).rstrip() + "\n", TARGET)
 
 
 def outputs() -> dict[Path, str]:

@@ -1,0 +1,19 @@
+/* Three-point space resection (P3P) after Zavoti, generated from the derivation.
+ *
+ * image[i] = (x_i - x0, y_i - y0): reduced image coordinates of point i (principal point
+ *            already subtracted), photogrammetric axes (x right, y up);
+ * object[i] = (X_i, Y_i, Z_i);   camera_constant = z > 0.
+ * Model (eq. 1): object[i] = centre + lambda_i * R * (x_i, y_i, -z), R image -> object.
+ * Writes every physically valid solution (all lambda_i > 0) into rotation[k] (row-major R)
+ * and centre[k], k < return value, ordered by increasing lambda_1 (duplicates removed).
+ * Returns the number of solutions (0-4); 0 also for invalid input (non-finite values,
+ * z <= 0, degenerate configurations). No allocation, no global state, thread-safe.
+ */
+int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
+                  double rotation[4][3][3], double centre[4][3]);
+
+/* resection_p3p, and with scales != NULL also the scale factors (lambda_1, lambda_2,
+ * lambda_3) of eq. 1 of solution k in scales[k] (for the image vectors (x_i, y_i, -z)). */
+int resection_p3p_scales(const double image[3][2], const double object[3][3],
+                         double camera_constant, double rotation[4][3][3], double centre[4][3],
+                         double scales[4][3]);

@@ -1,0 +1,633 @@
+/* Three-point space resection after Zavoti: the hand-written driver around the generated
+ * kernels. The generator (derivations.codegen.c_backend) emits this file as
+ * src/resection/_generated/c/resection_p3p.c with the #include of the kernels replaced by
+ * the kernels themselves; on its own it compiles against a generated resection_p3p_kernels.h
+ * (tests/test_c_export.py). It mirrors the numpy driver resection/p3p.py stage by stage
+ * (normalise, candidates, polish, rotation, collect) and resection/quartic.py.
+ *
+ * Kernel inputs and outputs are addressed by the generated offsets RP3P_<KERNEL>_IN_<name> /
+ * _OUT_<name> (and _IN_<BLOCK> for a contiguous block, e.g. GD = g11 .. d31, LAM = lambda),
+ * the tolerances are the generated RP3P_<NAME> constants of derivations.codegen.constants.
+ */
+#include "resection_p3p.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#include "resection_p3p_kernels.h"
+
+/* One buffer serves the kernels that read (g, d, lambda), and back_substitution (g, d, v)
+ * and fallback_scale (g, d, lambda1) read its front: their layouts must agree. */
+#define RP3P_EQ12_SIZE RP3P_SCALE_RESIDUAL_IN_SIZE
+#define RP3P_EQ12_GD RP3P_SCALE_RESIDUAL_IN_GD
+#define RP3P_EQ12_LAM RP3P_SCALE_RESIDUAL_IN_LAM
+#if RP3P_NEWTON_STEP_IN_SIZE != RP3P_EQ12_SIZE || RP3P_NEWTON_STEP_IN_GD != RP3P_EQ12_GD || \
+    RP3P_NEWTON_STEP_IN_LAM != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_GD != RP3P_EQ12_GD ||  \
+    RP3P_SCALE_JACOBIAN_IN_LAM != RP3P_EQ12_LAM || RP3P_BACK_SUBSTITUTION_IN_GD != RP3P_EQ12_GD || \
+    RP3P_BACK_SUBSTITUTION_IN_v != RP3P_EQ12_LAM || RP3P_FALLBACK_SCALE_IN_GD != RP3P_EQ12_GD || \
+    RP3P_FALLBACK_SCALE_IN_lam1 != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_SIZE != RP3P_EQ12_SIZE
+#error "the eq. 12 kernels no longer share the input layout the driver assumes"
+#endif
+/* Outputs read as vectors from index 0: lambda steps, the row-major Jacobian. */
+#if RP3P_NEWTON_STEP_OUT_dlam1 != 0 || RP3P_SCALE_JACOBIAN_OUT_j11 != 0 || \
+    RP3P_SCALE_JACOBIAN_OUT_j21 != 3 || RP3P_SCALE_JACOBIAN_OUT_j31 != 6 ||   \
+    RP3P_ALIGNMENT_OUT_r11 != 0 || RP3P_BACK_SUBSTITUTION_OUT_lam1 != 0 ||    \
+    RP3P_POINT_CENTRES_OUT_X0_1 != 0 || RP3P_MEAN_CENTRE_OUT_X0 != 0
+#error "a kernel's outputs are no longer in the order the driver reads them"
+#endif
+#define RP3P_GD_SIZE RP3P_SCALE_SYSTEM_OUT_SIZE
+#define RP3P_IMAGE_SIZE 7 /* x1, y1, x2, y2, x3, y3, z: the IMAGE blocks */
+
+/* Largest real root of x^3 + b x^2 + c x + d (Cardano / trigonometric; not polished: the
+ * Newton steps on eq. 12 that follow polish lambda, see resection/quartic.py). */
+static double rp3p_cubic_largest_root(double b, double c, double d)
+{
+    /* (constant reciprocals: a division by 3 or 27 costs a true division in IEEE C) */
+    const double p = c - b * b * (1.0 / 3.0);
+    const double q = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d;
+    const double disc = 0.25 * q * q + p * p * p * (1.0 / 27.0);
+    double x;
+    if (disc > 0) {
+        /* Cardano with one cube root: the larger-magnitude term, the other from their product */
+        const double big = -0.5 * q - copysign(sqrt(disc), q);
+        const double w = cbrt(big);
+        x = w != 0 ? w - p / (3.0 * w) : 0.0;
+    } else {
+        const double rho = sqrt(p < 0 ? p * (-1.0 / 3.0) : 0.0);
+        double ca = rho > 0 ? -0.5 * q / (rho * rho * rho) : 0.0;
+        ca = ca > 1.0 ? 1.0 : (ca < -1.0 ? -1.0 : ca);
+        x = 2.0 * rho * cos(acos(ca) * (1.0 / 3.0));
+    }
+    return x - b * (1.0 / 3.0);
+}
+
+/* Real roots and near-real candidates of e[0] u^4 + ... + e[4] (Ferrari). Not polished: the
+ * Newton steps on eq. 12 that follow polish lambda, and with it u, at no extra cost. */
+static int rp3p_quartic_roots(const double e[5], double roots[4])
+{
+    double b, c, d, ee, bb, p, q, r, m, s2, t, k[5], inv;
+    int n = 0, sgn, i, flip;
+    if (!isfinite(e[0]) || !isfinite(e[1]) || !isfinite(e[2]) || !isfinite(e[3]) ||
+        !isfinite(e[4]))
+        return 0;
+    /* Ferrari loses the ordinary roots when one root is huge (e[0] ~ 0): then solve the
+     * reversed polynomial, whose roots are 1/u, and invert */
+    flip = fabs(e[4]) > fabs(e[0]);
+    for (i = 0; i < 5; ++i) k[i] = e[i + flip * (4 - 2 * i)]; /* (no branch on flip) */
+    if (!(k[0] != 0)) return 0;
+    inv = 1.0 / k[0];
+    b = k[1] * inv;
+    c = k[2] * inv;
+    d = k[3] * inv;
+    ee = k[4] * inv;
+    bb = b * b;
+    p = c - 0.375 * bb;
+    q = (0.125 * bb - 0.5 * c) * b + d;
+    r = ((-0.01171875 * bb + 0.0625 * c) * b - 0.25 * d) * b + ee;
+    m = rp3p_cubic_largest_root(p, 0.25 * p * p - r, -0.125 * q * q);
+    if (!(m > 0)) m = 0.0;
+    s2 = sqrt(2.0 * m);
+    t = (m + 0.5 * p) * (m + 0.5 * p) - r;
+    t = copysign(sqrt(t > 0 ? t : 0.0), q);
+    for (sgn = -1; sgn <= 1; sgn += 2) {
+        const double bq = sgn * s2;
+        const double cq = 0.5 * p + m - sgn * t;
+        const double disc = bq * bq - 4.0 * cq;
+        const double sd = sqrt(fabs(disc));
+        if (disc >= 0) {
+            const double y1 = -0.5 * (bq + copysign(sd, bq));
+            const double y2 = y1 != 0 ? cq / y1 : -0.5 * (bq - copysign(sd, bq));
+            roots[n++] = y1 - 0.25 * b;
+            roots[n++] = y2 - 0.25 * b;
+        } else if (0.5 * sd <= RP3P_NEAR_REAL * (1.0 + fabs(0.5 * bq))) {
+            /* near-real pair a +- ib: two close real roots merged by rounding lie near a +- b */
+            roots[n++] = -0.5 * bq - 0.5 * sd - 0.25 * b;
+            roots[n++] = -0.5 * bq + 0.5 * sd - 0.25 * b;
+        }
+    }
+    if (flip)
+        for (i = 0; i < n; ++i) roots[i] = 1.0 / roots[i];
+    return n;
+}
+
+/* All n values finite: v * 0 is 0 for a finite v and NaN otherwise (branch-free). */
+static int rp3p_finite(const double *v, int n)
+{
+    double z = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) z += v[i] * 0.0;
+    return z == 0.0;
+}
+
+/* Largest relative residual |F_ij| / d_ij of eq. 12 at in = (g, d, lambda); w = 1 / d. */
+static double rp3p_residual(const double in[RP3P_EQ12_SIZE], const double w[3])
+{
+    double f[RP3P_SCALE_RESIDUAL_OUT_SIZE], r0, r1, r2;
+    scale_residual(in, f);
+    r0 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f12]) * w[0];
+    r1 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f23]) * w[1];
+    r2 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f31]) * w[2];
+    return r0 > r1 ? (r0 > r2 ? r0 : r2) : (r1 > r2 ? r1 : r2);
+}
+
+/* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 = in[EQ12_LAM]
+ * (fallback_scale on the front of the eq. 12 buffer); root is 0 for a complex pair. */
+static double rp3p_fallback_roots(const double in[RP3P_EQ12_SIZE], double *root)
+{
+    double quad[RP3P_FALLBACK_SCALE_OUT_SIZE];
+    fallback_scale(in, quad);
+    *root = sqrt(quad[RP3P_FALLBACK_SCALE_OUT_rad2] > 0 ? quad[RP3P_FALLBACK_SCALE_OUT_rad2] : 0.0);
+    return quad[RP3P_FALLBACK_SCALE_OUT_mid];
+}
+
+/* The fallback factor lambda_k (k = RP3P_FALLBACK_INDEX) from lambda1 by eq. 12: of the two
+ * roots, the positive one with the smaller residual replaces lambda_k in `in` if that
+ * residual is below res; returns the residual kept. */
+static double rp3p_better_fallback(double in[RP3P_EQ12_SIZE], const double w[3], double res)
+{
+    double *fb = in + RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX, keep = *fb, root, mid;
+    int sg;
+    mid = rp3p_fallback_roots(in, &root);
+    for (sg = -1; sg <= 1; sg += 2) {
+        double rb;
+        *fb = mid + sg * root;
+        rb = rp3p_residual(in, w);
+        if (rb < res && *fb > 0) { /* only a positive one is physical */
+            res = rb;
+            keep = *fb;
+        }
+    }
+    *fb = keep;
+    return res;
+}
+
+/* Mean centre and the squared backward error max_i |X0_i - X0|^2 / |lambda_i v_i|^2 (rad^2),
+ * see p3p.py; range[i] = |lambda_i v_i|^2. Squared: compared with squared tolerances. */
+static double rp3p_backward(const double cen[RP3P_POINT_CENTRES_OUT_SIZE], const double range[3],
+                            double mean[3])
+{
+    static const int at[3] = {RP3P_POINT_CENTRES_OUT_X0_1, RP3P_POINT_CENTRES_OUT_X0_2,
+                              RP3P_POINT_CENTRES_OUT_X0_3}; /* (X0, Y0, Z0) of point i */
+    double err = 0.0;
+    int i, c;
+    for (c = 0; c < 3; ++c)
+        mean[c] = (cen[at[0] + c] + cen[at[1] + c] + cen[at[2] + c]) * (1.0 / 3.0);
+    for (i = 0; i < 3; ++i) {
+        const double d0 = cen[at[i]] - mean[0], d1 = cen[at[i] + 1] - mean[1];
+        const double d2 = cen[at[i] + 2] - mean[2];
+        const double e = (d0 * d0 + d1 * d1 + d2 * d2) / range[i];
+        if (!(e <= err)) err = e;
+    }
+    return err;
+}
+
+/* Orthonormal frame of a triangle: e1 along side 12, e2 along the height of point 3 over it
+ * (Gram-Schmidt twice: orthogonal to rounding even for a sliver), e3 = e1 x e2. */
+static void rp3p_frame(double p[3][3], double e[3][3])
+{
+    double n, t;
+    int c, it;
+    for (c = 0; c < 3; ++c) {
+        e[0][c] = p[0][c] - p[1][c];
+        e[1][c] = p[2][c] - p[0][c];
+    }
+    n = 1.0 / sqrt(e[0][0] * e[0][0] + e[0][1] * e[0][1] + e[0][2] * e[0][2]);
+    for (c = 0; c < 3; ++c) e[0][c] *= n;
+    for (it = 0; it < 2; ++it) {
+        t = e[1][0] * e[0][0] + e[1][1] * e[0][1] + e[1][2] * e[0][2];
+        for (c = 0; c < 3; ++c) e[1][c] -= t * e[0][c];
+    }
+    n = 1.0 / sqrt(e[1][0] * e[1][0] + e[1][1] * e[1][1] + e[1][2] * e[1][2]);
+    for (c = 0; c < 3; ++c) e[1][c] *= n;
+    e[2][0] = e[0][1] * e[1][2] - e[0][2] * e[1][1];
+    e[2][1] = e[0][2] * e[1][0] - e[0][0] * e[1][2];
+    e[2][2] = e[0][0] * e[1][1] - e[0][1] * e[1][0];
+}
+
+/* The per-point centres X0_i = X_i - lambda_i R v_i of eq. 16 for a rotation R (row-major);
+ * image = (x1, y1, x2, y2, x3, y3, z). */
+static void rp3p_centres(double obj[3][3], const double image[RP3P_IMAGE_SIZE],
+                         const double lam[3], const double r[9],
+                         double cen[RP3P_POINT_CENTRES_OUT_SIZE])
+{
+    double in[RP3P_POINT_CENTRES_IN_SIZE];
+    int i, c;
+    for (i = 0; i < 9; ++i) in[RP3P_POINT_CENTRES_IN_ROT + i] = r[i];
+    for (i = 0; i < 3; ++i) in[RP3P_POINT_CENTRES_IN_LAM + i] = lam[i];
+    for (i = 0; i < RP3P_IMAGE_SIZE; ++i) in[RP3P_POINT_CENTRES_IN_IMAGE + i] = image[i];
+    for (i = 0; i < 3; ++i)
+        for (c = 0; c < 3; ++c) in[RP3P_POINT_CENTRES_IN_POINTS + 3 * i + c] = obj[i][c];
+    point_centres(in, cen);
+}
+
+/* R and the per-point centres for known lambda from eq. 6 (X_i - X_j = R (lambda_i v_i -
+ * lambda_j v_j)): R maps the frame of the camera-frame triangle onto that of the object
+ * triangle (see _triad in resection/p3p.py). */
+static void rp3p_triad(double obj[3][3], double big[3][3], const double image[RP3P_IMAGE_SIZE],
+                       const double lam[3], double r[9], double cen[RP3P_POINT_CENTRES_OUT_SIZE])
+{
+    double p[3][3], small[3][3];
+    int i, row, col;
+    for (i = 0; i < 3; ++i) {
+        p[i][0] = lam[i] * image[2 * i];
+        p[i][1] = lam[i] * image[2 * i + 1];
+        p[i][2] = -lam[i];
+    }
+    rp3p_frame(p, small);
+    for (row = 0; row < 3; ++row)
+        for (col = 0; col < 3; ++col)
+            r[3 * row + col] = big[0][row] * small[0][col] + big[1][row] * small[1][col] +
+                               big[2][row] * small[2][col];
+    rp3p_centres(obj, image, lam, r, cen);
+}
+
+/* One Newton-Schulz step of the orthonormalisation kernel on a row-major R (in place);
+ * returns the orthogonality defect of the R given (NaN for a non-finite R). */
+static double rp3p_orthonormalise(double r[9])
+{
+    double out[RP3P_ORTHONORMALISATION_OUT_SIZE];
+    int i;
+    orthonormalisation(r, out);
+    for (i = 0; i < 9; ++i) r[i] = out[RP3P_ORTHONORMALISATION_OUT_ROT + i];
+    return out[RP3P_ORTHONORMALISATION_OUT_defect];
+}
+
+/* The unit null direction of the rows (transpose = 0) or the columns (1) of J: the largest
+ * cross product of two of them; 0 where J vanishes. */
+static int rp3p_null(const double jac[9], int transpose, double v[3])
+{
+    double best = -1.0;
+    int a, i;
+    for (a = 0; a < 3; ++a) {
+        const int b = (a + 1) % 3;
+        double r[2][3], x[3], size;
+        for (i = 0; i < 3; ++i) {
+            r[0][i] = transpose ? jac[3 * i + a] : jac[3 * a + i];
+            r[1][i] = transpose ? jac[3 * i + b] : jac[3 * b + i];
+        }
+        x[0] = r[0][1] * r[1][2] - r[0][2] * r[1][1];
+        x[1] = r[0][2] * r[1][0] - r[0][0] * r[1][2];
+        x[2] = r[0][0] * r[1][1] - r[0][1] * r[1][0];
+        size = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        if (size > best) {
+            best = size;
+            for (i = 0; i < 3; ++i) v[i] = x[i];
+        }
+    }
+    if (!(best > 0)) return 0;
+    for (i = 0; i < 3; ++i) v[i] /= best;
+    return 1;
+}
+
+/* Start for a second solution of eq. 12 near the solution lam (see _second_root in
+ * resection/p3p.py): F(lam + t n) = t J n + t^2 Q(n) with Q the quadratic part (F at d = 0),
+ * J the generated Jacobian of eq. 12, n and u the null directions of J (rows / columns),
+ * t = -u.Jn / u.Q(n). Returns 0 where there is none. */
+static int rp3p_second_root(const double gd[RP3P_GD_SIZE], const double lam[3], double out[3])
+{
+    double in[RP3P_EQ12_SIZE], q0[RP3P_EQ12_SIZE], qv[RP3P_SCALE_RESIDUAL_OUT_SIZE];
+    double jac[RP3P_SCALE_JACOBIAN_OUT_SIZE], n[3], u[3], jn = 0.0, qn = 0.0, t;
+    int i;
+    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = q0[RP3P_EQ12_GD + i] = gd[i];
+    for (i = 0; i < 3; ++i) { /* d = 0: the quadratic part */
+        q0[RP3P_SCALE_RESIDUAL_IN_d12 + i] = 0.0;
+        in[RP3P_EQ12_LAM + i] = lam[i];
+    }
+    scale_jacobian(in, jac);
+    if (!rp3p_null(jac, 0, n) || !rp3p_null(jac, 1, u)) return 0;
+    for (i = 0; i < 3; ++i) q0[RP3P_EQ12_LAM + i] = n[i];
+    scale_residual(q0, qv);
+    for (i = 0; i < 3; ++i) {
+        const double *row = jac + 3 * i;
+        jn += u[i] * (row[0] * n[0] + row[1] * n[1] + row[2] * n[2]);
+        qn += u[i] * qv[i];
+    }
+    t = -jn / qn;
+    if (!isfinite(t) || t == 0) return 0;
+    for (i = 0; i < 3; ++i) out[i] = lam[i] + t * n[i];
+    return rp3p_finite(out, 3);
+}
+
+/* One problem, normalised, and what its stages share (a local of the caller: no globals). */
+struct rp3p_problem {
+    double obj[3][3];                        /* object points, centred, largest offset 1 */
+    double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_collect */
+    double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
+    double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
+    double roots[4], extra[4][3];            /* eliminant roots; second candidates (lambda) */
+    int nroots, nextra, twin[4], second[4];  /* twin: near-double root; second: from one */
+    double ain[RP3P_ALIGNMENT_IN_SIZE];      /* alignment input: B^-1 and the image block */
+    double cin[RP3P_MEAN_CENTRE_IN_SIZE];    /* mean_centre input: mean point, image block */
+    double objframe[3][3];                   /* the object side of the triad, once needed */
+    int have_frame;
+};
+
+/* Stage normalise: checks the input; image vectors (x/z, y/z, -1); objects centred, largest
+ * offset 1 (no squares: none overflow at 1e200 or underflow at 1e-200); the object side of
+ * the alignment, B^-1 of the sides D1 = X12, D2 = X31, and the mean object point. */
+static int rp3p_normalise(const double image[3][2], const double object[3][3], double z,
+                          struct rp3p_problem *p)
+{
+    double big = 0.0, inv, sides[RP3P_OBJECT_DUAL_BASIS_IN_SIZE];
+    double *img = p->data + RP3P_SCALE_SYSTEM_IN_IMAGE;
+    int i, c;
+    if (!(z > 0) || !isfinite(z)) return 0;
+    for (i = 0; i < 3; ++i)
+        if (!rp3p_finite(image[i], 2) || !rp3p_finite(object[i], 3)) return 0;
+    for (c = 0; c < 3; ++c) p->centroid[c] = 0.0;
+    for (i = 0; i < 3; ++i)
+        for (c = 0; c < 3; ++c) p->centroid[c] += object[i][c] * (1.0 / 3.0);
+    for (i = 0; i < 3; ++i)
+        for (c = 0; c < 3; ++c) {
+            const double a = fabs(object[i][c] - p->centroid[c]);
+            big = a > big ? a : big;
+        }
+    if (!(big > 0) || !isfinite(big)) return 0;
+    p->scale = big;
+    inv = 1.0 / p->scale; /* (one division; the products below are exact scalings up to rounding) */
+    p->inv_z = 1.0 / z;
+    for (i = 0; i < 3; ++i) {
+        img[2 * i] = image[i][0] * p->inv_z;
+        img[2 * i + 1] = image[i][1] * p->inv_z;
+        for (c = 0; c < 3; ++c) p->obj[i][c] = (object[i][c] - p->centroid[c]) * inv;
+    }
+    img[6] = 1.0;
+    for (i = 0; i < 3; ++i) /* eq. 7, pairs (1, 2), (2, 3), (3, 1) */
+        for (c = 0; c < 3; ++c)
+            p->data[RP3P_SCALE_SYSTEM_IN_DIFFS + 3 * i + c] = p->obj[i][c] - p->obj[(i + 1) % 3][c];
+    for (c = 0; c < 3; ++c) {
+        sides[RP3P_OBJECT_DUAL_BASIS_IN_X12 + c] = p->data[RP3P_SCALE_SYSTEM_IN_X12 + c];
+        sides[RP3P_OBJECT_DUAL_BASIS_IN_X31 + c] = p->data[RP3P_SCALE_SYSTEM_IN_X31 + c];
+        p->cin[RP3P_MEAN_CENTRE_IN_MEAN + c] =
+            (p->obj[0][c] + p->obj[1][c] + p->obj[2][c]) * (1.0 / 3.0);
+    }
+    object_dual_basis(sides, p->ain + RP3P_ALIGNMENT_IN_DUAL);
+    for (i = 0; i < RP3P_IMAGE_SIZE; ++i)
+        p->ain[RP3P_ALIGNMENT_IN_IMAGE + i] = p->cin[RP3P_MEAN_CENTRE_IN_IMAGE + i] = img[i];
+    p->have_frame = 0;
+    return 1;
+}
+
+/* Stage candidates: g, d of eq. 12 and the roots of the eliminant, each marked twin when
+ * another root is (nearly) equal: two solutions sharing v, e.g. lambda1 = lambda3, where the
+ * linear back-substitution of the fallback factor is 0/0 (treated as failed in rp3p_start). */
+static void rp3p_candidates(struct rp3p_problem *p)
+{
+    double e[RP3P_ELIMINANT_OUT_SIZE];
+    int i, j;
+    scale_system(p->data, p->gd);
+    for (i = 0; i < 3; ++i) p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+    eliminant(p->gd, e);
+    p->nroots = rp3p_quartic_roots(e, p->roots);
+    p->nextra = 0;
+    for (j = 0; j < 4; ++j) p->second[j] = 0;
+    for (j = 0; j < p->nroots; ++j) {
+        p->twin[j] = 0;
+        for (i = 0; i < p->nroots; ++i)
+            if (i != j && fabs(p->roots[i] - p->roots[j]) <= RP3P_TWIN * fabs(p->roots[j]))
+                p->twin[j] = 1;
+    }
+}
+
+/* Adds lam with the fallback factor replaced by value as a second candidate (up to four). */
+static void rp3p_add_extra(struct rp3p_problem *p, const double lam[3], double value)
+{
+    int i;
+    if (p->nextra >= 4) return;
+    for (i = 0; i < 3; ++i) p->extra[p->nextra][i] = lam[i];
+    p->extra[p->nextra++][RP3P_FALLBACK_INDEX] = value;
+}
+
+/* The back-substitution of root j failed (0/0 where two solutions share the root, e.g. two
+ * points at equal depth) or the root is a twin: lambda_k from eq. 12 for its pair with
+ * lambda1; when both roots are usable, both become candidates. in = (g, d, lambda1, ...). */
+static void rp3p_fallback_start(struct rp3p_problem *p, double in[RP3P_EQ12_SIZE], double lam[3])
+{
+    double root, mid, lo, hi, *fb = lam + RP3P_FALLBACK_INDEX;
+    in[RP3P_EQ12_LAM] = lam[0];
+    mid = rp3p_fallback_roots(in, &root);
+    lo = mid - root;
+    hi = mid + root;
+    if (!isfinite(*fb) || !(*fb > 0)) {
+        *fb = lo > 0 ? lo : hi;
+        if (lo > 0 && hi > 0 && root > 0) rp3p_add_extra(p, lam, hi);
+    } else { /* near-double root: keep it, add the root farther from it */
+        const double cur = *fb;
+        const double far = fabs(hi - cur) >= fabs(lo - cur) ? hi : lo;
+        if (far > 0 && root > 0) rp3p_add_extra(p, lam, far);
+    }
+}
+
+/* The start lambda of candidate j (a root of the eliminant, or a second candidate from
+ * p->extra); 0 where the root gives none. */
+static int rp3p_start(struct rp3p_problem *p, int j, double lam[3])
+{
+    const int other = 3 - RP3P_FALLBACK_INDEX; /* the factor given by the root */
+    double in[RP3P_EQ12_SIZE], *fb = lam + RP3P_FALLBACK_INDEX;
+    int i;
+    if (j >= p->nroots) { /* a second candidate */
+        for (i = 0; i < 3; ++i) lam[i] = p->extra[j - p->nroots][i];
+        return 1;
+    }
+    if (!(p->roots[j] > 0) || !isfinite(p->roots[j])) return 0; /* (1/0 of the flip: inf) */
+    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = p->gd[i];
+    in[RP3P_BACK_SUBSTITUTION_IN_v] = p->roots[j];
+    back_substitution(in, lam);
+    if (!isfinite(lam[0]) || !(lam[0] > 0) || !isfinite(lam[other]) || !(lam[other] > 0))
+        return 0;
+    if (isfinite(*fb) && !(*fb > 0) && !p->twin[j]) {
+        /* a negative factor that satisfies eq. 12 is a real but non-physical solution:
+         * dropped (the fallback would restart Newton from a point that is none) */
+        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+        if (rp3p_residual(in, p->w) <= RP3P_RESIDUAL_TOLERANCE) return 0;
+    }
+    if (!isfinite(*fb) || !(*fb > 0) || p->twin[j]) rp3p_fallback_start(p, in, lam);
+    return 1;
+}
+
+/* After the mandatory Newton steps: the back-substitution of the fallback factor is
+ * ill-conditioned where its denominator vanishes, so restart from the other two start values
+ * and the better root of eq. 12 for the fallback factor, if that is better. Returns the
+ * residual at lam (in holds lam). */
+static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_EQ12_SIZE],
+                           const double start[3], double lam[3], double res)
+{
+    double trial[RP3P_EQ12_SIZE];
+    int i;
+    for (i = 0; i < RP3P_GD_SIZE; ++i) trial[RP3P_EQ12_GD + i] = in[RP3P_EQ12_GD + i];
+    for (i = 0; i < 3; ++i) trial[RP3P_EQ12_LAM + i] = start[i];
+    trial[RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX] = lam[RP3P_FALLBACK_INDEX];
+    if (rp3p_better_fallback(trial, p->w, res) < res) {
+        for (i = 0; i < 3; ++i) lam[i] = in[RP3P_EQ12_LAM + i] = trial[RP3P_EQ12_LAM + i];
+        res = rp3p_residual(in, p->w);
+    }
+    return res;
+}
+
+/* |step|_1 <= tol |lam|_1 */
+static int rp3p_negligible(const double step[3], const double lam[3], double tol)
+{
+    return fabs(step[0]) + fabs(step[1]) + fabs(step[2]) <=
+           tol * (fabs(lam[0]) + fabs(lam[1]) + fabs(lam[2]));
+}
+
+/* Stage polish: Newton on eq. 12 from the start lam (in place); near (a twin root or a
+ * second candidate) also asks for a negligible step, since near a double root a small
+ * residual hides a large error (the residual is quadratic in it there). Returns whether lam
+ * is a solution: converged, finite, positive, no point (nearly) at the projection centre. */
+static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
+{
+    double in[RP3P_EQ12_SIZE], start[3], step[RP3P_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
+    int i, it, accepted = 0, settled = !near;
+    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = p->gd[i];
+    for (i = 0; i < 3; ++i) start[i] = lam[i];
+    for (it = 0; it < RP3P_NEWTON_STEPS + RP3P_EXTRA_NEWTON_STEPS; ++it) {
+        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+        res = -1.0;
+        if (it >= RP3P_NEWTON_STEPS) { /* further steps only while not converged */
+            res = rp3p_residual(in, p->w);
+            if (res <= RP3P_CONVERGED_TOLERANCE && settled) break;
+            if (it == RP3P_NEWTON_STEPS) {
+                res = rp3p_restart(p, in, start, lam, res);
+                if (res <= RP3P_CONVERGED_TOLERANCE && settled) break;
+            }
+        }
+        newton_step(in, step);
+        if (rp3p_finite(step, 3))
+            for (i = 0; i < 3; ++i) lam[i] -= step[i];
+        if (near)
+            settled = rp3p_negligible(step, lam, RP3P_STEP_TOLERANCE);
+        else if (it == RP3P_NEWTON_STEPS - 1 &&
+                 rp3p_negligible(step, lam, RP3P_ACCEPT_STEP_TOLERANCE)) {
+            /* away from a double root Newton converges quadratically: after a step this
+             * small the error is of the order of its square, below rounding */
+            accepted = 1;
+            break;
+        }
+        res = -1.0;
+    }
+    for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+    if (res < 0 && !accepted) res = rp3p_residual(in, p->w);
+    if (!(accepted || res <= RP3P_RESIDUAL_TOLERANCE) || !rp3p_finite(lam, 3) || !(lam[0] > 0) ||
+        !(lam[1] > 0) || !(lam[2] > 0))
+        return 0;
+    lo = lam[0] < lam[1] ? (lam[0] < lam[2] ? lam[0] : lam[2])
+                         : (lam[1] < lam[2] ? lam[1] : lam[2]);
+    hi = lam[0] > lam[1] ? (lam[0] > lam[2] ? lam[0] : lam[2])
+                         : (lam[1] > lam[2] ? lam[1] : lam[2]);
+    return lo > RP3P_MIN_SCALE_RATIO * hi; /* else a point is (nearly) at the centre: not imaged */
+}
+
+/* The triad of eq. 6 for lam (orthogonal by construction), kept only if its centres agree
+ * (rp3p_backward): R^T of the alignment maps the object sides onto the camera sides exactly,
+ * so R d_k = (I + E) D_k, and a large defect E means lambda that eq. 12 fixes poorly or a
+ * near-degenerate object triangle (B^-1 large); one step does not make such an R a rotation,
+ * and its centres agree whether it is one or not. */
+static int rp3p_triad_pose(struct rp3p_problem *p, const double lam[3], double r[9],
+                           double mean[3])
+{
+    const double *img = p->data + RP3P_SCALE_SYSTEM_IN_IMAGE;
+    double cen[RP3P_POINT_CENTRES_OUT_SIZE], range[3];
+    int i;
+    if (!p->have_frame) { /* the object side of the triad, once per problem */
+        rp3p_frame(p->obj, p->objframe);
+        p->have_frame = 1;
+    }
+    for (i = 0; i < 3; ++i) /* |lambda_i v_i|^2 */
+        range[i] =
+            lam[i] * lam[i] * (img[2 * i] * img[2 * i] + img[2 * i + 1] * img[2 * i + 1] + 1.0);
+    rp3p_triad(p->obj, p->objframe, img, lam, r, cen);
+    return rp3p_backward(cen, range, mean) <= RP3P_BACKWARD_LIMIT * RP3P_BACKWARD_LIMIT;
+}
+
+/* Stage rotation: R and the centre for the solution lam by aligning the triangles of eq. 6
+ * (derivations.alignment), made orthogonal by one Newton-Schulz step; the triad where the
+ * aligned R is too far from a rotation. Returns 0 where neither gives a pose. */
+static int rp3p_rotation(struct rp3p_problem *p, const double lam[3], double r[9], double mean[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i)
+        p->ain[RP3P_ALIGNMENT_IN_LAM + i] = p->cin[RP3P_MEAN_CENTRE_IN_LAM + i] = lam[i];
+    alignment(p->ain, r);
+    if (rp3p_orthonormalise(r) <= RP3P_ORTHOGONALITY_TOLERANCE) {
+        for (i = 0; i < 9; ++i) p->cin[RP3P_MEAN_CENTRE_IN_ROT + i] = r[i];
+        mean_centre(p->cin, mean);
+    } else if (!rp3p_triad_pose(p, lam, r, mean)) {
+        return 0;
+    }
+    return rp3p_finite(r, 9) && rp3p_finite(mean, 3);
+}
+
+/* The solutions so far, normalised (lambda for unit object scale), by increasing lambda_1. */
+struct rp3p_solutions {
+    double lam[4][3], size2[4];
+    int count;
+};
+
+/* Stage collect: drops lam if it duplicates a solution (|gap|^2 <= 2 tol^2 (|l|^2 + |l'|^2))
+ * or four are known; else inserts it by increasing lambda_1, undoing the normalisation of
+ * the centre. */
+static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
+                         const double mean[3], struct rp3p_solutions *s,
+                         double rotation[4][3][3], double centre[4][3])
+{
+    const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
+    int i, c, pos;
+    for (pos = 0; pos < s->count; ++pos) {
+        const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
+        const double g2 = s->lam[pos][2] - lam[2];
+        if (g0 * g0 + g1 * g1 + g2 * g2 <=
+            2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]))
+            return;
+    }
+    if (s->count == 4) return;
+    for (pos = s->count; pos > 0 && s->lam[pos - 1][0] > lam[0]; --pos) {
+        s->size2[pos] = s->size2[pos - 1];
+        for (i = 0; i < 3; ++i) {
+            s->lam[pos][i] = s->lam[pos - 1][i];
+            centre[pos][i] = centre[pos - 1][i];
+            for (c = 0; c < 3; ++c) rotation[pos][i][c] = rotation[pos - 1][i][c];
+        }
+    }
+    s->size2[pos] = size2;
+    for (i = 0; i < 3; ++i) {
+        s->lam[pos][i] = lam[i];
+        centre[pos][i] = p->centroid[i] + p->scale * mean[i];
+        for (c = 0; c < 3; ++c) rotation[pos][i][c] = r[3 * i + c];
+    }
+    ++s->count;
+}
+
+int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
+                  double rotation[4][3][3], double centre[4][3])
+{
+    return resection_p3p_scales(image, object, camera_constant, rotation, centre, NULL);
+}
+
+int resection_p3p_scales(const double image[3][2], const double object[3][3],
+                         double camera_constant, double rotation[4][3][3], double centre[4][3],
+                         double scales[4][3])
+{
+    struct rp3p_problem p;
+    struct rp3p_solutions s;
+    int i, j;
+    s.count = 0;
+    if (!rp3p_normalise(image, object, camera_constant, &p)) return 0;
+    rp3p_candidates(&p);
+    for (j = 0; j < p.nroots + p.nextra; ++j) { /* (second candidates are appended) */
+        const int near = j >= p.nroots || p.twin[j];
+        double lam[3], r[9], mean[3];
+        if (!rp3p_start(&p, j, lam) || !rp3p_polish(&p, near, lam)) continue;
+        /* two solutions close to one double root can both be missed by Newton from the twin
+         * starts: from a converged near candidate also start at the second root along the
+         * null direction of J (duplicates are dropped by rp3p_collect) */
+        if (near && !(j >= p.nroots && p.second[j - p.nroots]) && p.nextra < 4 &&
+            rp3p_second_root(p.gd, lam, p.extra[p.nextra]))
+            p.second[p.nextra++] = 1;
+        if (rp3p_rotation(&p, lam, r, mean)) rp3p_collect(&p, lam, r, mean, &s, rotation, centre);
+    }
+    if (scales != NULL) /* lambda for (x/z, y/z, -1) and a unit object scale -> input units */
+        for (j = 0; j < s.count; ++j)
+            for (i = 0; i < 3; ++i) scales[j][i] = s.lam[j][i] * (p.scale * p.inv_z);
+    return s.count;
+}
