@@ -138,7 +138,7 @@ def test_driver_is_split_into_the_named_stages() -> None:
 
 
 def test_driver_addresses_kernel_arrays_by_generated_offsets() -> None:
-    text = DRIVER.read_text()
+    text = re.sub(r"/\*.*?\*/", "", DRIVER.read_text(), flags=re.S)  # the code, no comments
     assert not re.findall(r"\[\d+ *\+", text)  # no in[9 + i]
     for buffer in ("in", "ain", "cin", "q0", "trial", "data", "gd", "sides", "quad", "qin"):
         assert not re.findall(rf"\b{buffer}\[\d", text), buffer  # no in[28], cin[9]
