@@ -13,6 +13,9 @@
 
 Internally the cosine form is handled with q_ij = d_ij² (the system only contains d_ij²);
 :data:`Q` maps back.
+
+The Gram symbols here are the project's one set for eq. 12: the generator
+(:mod:`derivations.codegen.names`) prints them under plain names (g11 … d31).
 """
 
 from __future__ import annotations
