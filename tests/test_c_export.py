@@ -161,7 +161,8 @@ def test_layout_offsets_are_the_kernels_inputs_and_outputs() -> None:
                     at = int(defines[f"{prefix}_{block}"])
                     assert tuple(names[at : at + len(members)]) == members, (prefix, block)
     # every offset the driver names exists (an undefined macro would be 0 in its #if checks)
-    assert set(re.findall(r"\bRP3P_\w+", DRIVER.read_text())) <= set(defines)
+    named = set(re.findall(r"^#define (RP3P_\w+)", c_export.SOURCE.read_text(), re.M))
+    assert set(re.findall(r"\bRP3P_\w+", DRIVER.read_text())) <= named
 
 
 def test_shared_constants_reach_both_drivers() -> None:
