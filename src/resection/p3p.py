@@ -86,6 +86,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from resection import compiled
 from resection._generated import kernels as k
+from resection._generated.constants import (  # shared with the C driver
+    ACCEPT_STEP_TOLERANCE,
+    BACKWARD_LIMIT,
+    CONVERGED_TOLERANCE,
+    DUPLICATE_TOLERANCE,
+    EXTRA_NEWTON_STEPS,
+    MIN_SCALE_RATIO,
+    NEWTON_STEPS,
+    ORTHOGONALITY_TOLERANCE,
+    RESIDUAL_TOLERANCE,
+    STEP_TOLERANCE,
+    TWIN,
+)
 from resection._validation import finite_array, positive_int, real_array
 from resection.classical import collinearity
 from resection.pose import Pose
@@ -93,39 +106,13 @@ from resection.quartic import quartic_roots
 
 Array = NDArray[np.float64]
 
-NEWTON_STEPS = 1
-#: Further Newton steps, only for candidates whose relative residual of eq. 12 is still above
-#: CONVERGED_TOLERANCE (near a double root Newton converges linearly, and a small residual
-#: hides a large error: the residual is quadratic in the error there).
-EXTRA_NEWTON_STEPS = 20
-CONVERGED_TOLERANCE = 1e-13
-#: Near a double root (twin roots, see :data:`TWIN`) a candidate is converged only when, in
-#: addition, the Newton step is below this relative to λ (1-norms).
-STEP_TOLERANCE = 1e-14
-#: A candidate is a solution only if its relative residual of eq. 12 is below this.
-RESIDUAL_TOLERANCE = 1e-8
-#: Away from a double root, a candidate whose last mandatory Newton step is below this
-#: relative to λ (1-norms) is converged without a residual test: Newton converges
-#: quadratically there, so the error after the step is of the order of its square.
-ACCEPT_STEP_TOLERANCE = 1e-9
 #: Rotation route: "alignment" (eq. 6 aligned, :mod:`derivations.alignment`; the C solver's
 #: route) or "cayley" (the paper's eqs. 13–15 with the 180° remedy; numpy backend only).
 ROTATION = "alignment"
 ROTATIONS = ("alignment", "cayley")
-#: An aligned R whose orthogonality defect Σ_{i≤j} |(R Rᵀ − I)_ij| exceeds this is replaced by the
-#: triad of eq. 6 (:func:`_triad`), kept only if its backward error is below BACKWARD_LIMIT.
-ORTHOGONALITY_TOLERANCE = 1e-12
 #: Cayley route: backward error (rad, see :func:`_backward`) above which the rotation of
 #: eq. 13 is replaced by the triad of eq. 6 (:func:`_triad`) where that agrees better.
 BACKWARD_TOLERANCE = 1e-12
-#: A candidate whose backward error stays above this (rad) is rejected: every returned pose
-#: reprojects onto the input (the rest is the input's own rounding at large offsets).
-BACKWARD_LIMIT = 1e-10
-DUPLICATE_TOLERANCE = 1e-9
-#: λ_min / λ_max below which a point counts as AT the projection centre (not imaged).
-MIN_SCALE_RATIO = 1e-7
-#: Roots v of the eliminant closer than this (relative) count as a near-double root.
-TWIN = 1e-4
 #: Rays closer than this angle (rad, 16 ulps) are numerically parallel: p3p rejects them.
 PARALLEL = 16 * np.finfo(float).eps
 #: Cayley route: |(a, b, c)|² above which the object frame is re-solved (angle > 120°).
@@ -245,25 +232,19 @@ def _better_fallback(gs: list[Array], lams: list[Array], res: Array) -> tuple[Ar
 def _second_root(gs: list[Array], lams: list[Array]) -> tuple[list[Array], Array]:
     """Start for a second solution of eq. 12 near the solution λ, and where it exists.
 
-    F is quadratic: F(λ + δ) = F(λ) + J δ + Q(δ), Q(δ) = F(δ) + d (the quadratic part), so the
-    columns of J are (F(λ + h e_k) − F(λ) − Q(h e_k)) / h, all from the generated residual
-    kernel. A second solution λ + δ has J δ + Q(δ) = 0; near a double root J is nearly
+    F is quadratic: F(λ + δ) = F(λ) + J δ + Q(δ), Q(δ) = F(δ) + d (the quadratic part), J the
+    generated Jacobian ``scale_jacobian``, Q from the generated residual kernel. A second
+    solution λ + δ has J δ + Q(δ) = 0; near a double root J is nearly
     singular and δ ≈ t n along its null direction n (a cross product of two rows of J, the pair
     with the largest one) with t = −uᵀJn / uᵀQ(n), u the left null direction (columns).
     """
-    h = np.abs(lams[0]) + np.abs(lams[1]) + np.abs(lams[2])
     g0 = [*gs[:6], *(np.zeros_like(v) for v in gs[6:9])]  # d = 0: the quadratic part Q
 
     def q(vec):
         return np.stack(k.scale_residual(*g0, *vec), axis=-1)
 
-    base = np.stack(k.scale_residual(*gs, *lams), axis=-1)
-    cols = []
-    for c in range(3):
-        step = [v + (h if i == c else 0.0) for i, v in enumerate(lams)]
-        e = [h if i == c else np.zeros_like(h) for i in range(3)]
-        cols.append((np.stack(k.scale_residual(*gs, *step), axis=-1) - base - q(e)) / h[:, None])
-    jac = np.stack(cols, axis=-1)  # (m, 3, 3): rows F_ij, columns λ_k
+    entries = np.broadcast_arrays(*k.scale_jacobian(*gs, *lams))  # (zeros are scalars)
+    jac = np.stack(entries, axis=-1).reshape(-1, 3, 3)  # (m, 3, 3): rows F_ij, columns λ_k
 
     def null(rows):  # (m, 3, 3) → the largest cross product of two of the three rows, unit
         cands = np.stack([np.cross(rows[:, a], rows[:, b]) for a, b in ((0, 1), (1, 2), (2, 0))], 1)
@@ -304,21 +285,9 @@ def _backward(cen: list[Array], ranges: list[Array]) -> tuple[list[Array], Array
 def _orthonormalise(r: list[Array]) -> tuple[list[Array], Array]:
     """One Newton–Schulz step towards the nearest rotation, R ← R − E R / 2 with
     E = R Rᵀ − I (the defect becomes O(E²), i.e. rounding), and the defect
-    Σ_{i≤j} |E_ij| of the R given (NaN where R is not finite). R row-major as 9 arrays, as in C."""
-    e = [[None] * 3 for _ in range(3)]
-    for i in range(3):
-        for c in range(i, 3):
-            g = r[3 * i] * r[3 * c] + r[3 * i + 1] * r[3 * c + 1] + r[3 * i + 2] * r[3 * c + 2]
-            e[i][c] = e[c][i] = g - (1.0 if i == c else 0.0)
-    out = [
-        r[3 * i + c] - 0.5 * (e[i][0] * r[c] + e[i][1] * r[3 + c] + e[i][2] * r[6 + c])
-        for i in range(3)
-        for c in range(3)
-    ]
-    defect = (
-        np.abs(e[0][0]) + np.abs(e[1][1]) + np.abs(e[2][2])
-        + np.abs(e[0][1]) + np.abs(e[0][2]) + np.abs(e[1][2])
-    )  # fmt: skip
+    Σ_{i≤j} |E_ij| of the R given (NaN where R is not finite). R row-major as 9 arrays, as in
+    C; the generated kernel ``orthonormalisation``."""
+    *out, defect = k.orthonormalisation(*r)
     return out, defect
 
 
