@@ -18,8 +18,8 @@ import pytest
 import sympy as sp
 
 from derivations import classical as cl
-from derivations import codegen_classical
 from derivations import symbols as sym
+from derivations.codegen import classical as codegen_classical
 from derivations.collinearity import luhmann_form
 from derivations.exact import is_zero
 from resection import cli, resect_classical, rotations, studies

@@ -24,7 +24,7 @@ import pytest
 from resection import bench, c_export, compiled
 from resection.bench import aerial_protocol, poselib_protocol
 
-numpy_p3p = importlib.import_module("resection.p3p")  # (resection.p3p is also the function)
+numpy_p3p = importlib.import_module("resection.solver")
 
 needs_backend = pytest.mark.skipif(
     c_export.compiler() is None,

@@ -15,10 +15,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from resection._generated.constants import NEAR_REAL
+
 Array = NDArray[np.float64]
 
-#: A complex pair y = α ± iβ counts as a real candidate α when β ≤ NEAR_REAL · (1 + |α|).
-NEAR_REAL = 1e-2
+#: A complex pair y = α ± iβ counts as a real candidate α when β ≤ NEAR_REAL · (1 + |α|)
+#: (NEAR_REAL shared with the C driver, generated).
 
 
 def cubic_largest_root(b: Array, c: Array, d: Array) -> Array:

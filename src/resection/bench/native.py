@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from resection import c_export
+from resection._generated import build
 
 Array = NDArray[np.float64]
 
@@ -27,7 +28,7 @@ Array = NDArray[np.float64]
 #: optimisation level of the compiled backend (setup.py) and of CMake's Release builds, as of
 #: PoseLib's wheel. C++: the PoseLib loop only calls into the wheel, whose own flags apply.
 BUILD_FLAGS: dict[str, tuple[str, ...]] = {
-    "c": ("-std=c99", "-O3"),
+    "c": build.EXTENSION_CFLAGS,
     "c++": ("-std=c++17", "-O2", "-fPIC", "-shared"),
 }
 
