@@ -12,7 +12,6 @@ execute:
 
 parse:
   myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist]
-  myst_heading_anchors: 3  # Markdown links to a section, e.g. (03_scale_factor_system.ipynb#eq-11)
 
 bibtex_bibfiles: [references.bib]
 
@@ -39,10 +38,14 @@ sphinx:
   config:
     # MathJax 3 from the build itself (copied by resection_book from django-static-mathjax).
     mathjax_path: mathjax/tex-chtml-full.js
+    # Markdown links to a section resolve, e.g. [eq. 9](errata.md#eq-9)
+    myst_heading_anchors: 3
     bibtex_reference_style: author_year
-    bibtex_default_style: plain
+    bibtex_default_style: unsrt
     html_show_sourcelink: false
     html_copy_source: false
+    html_context:
+      default_mode: light  # unset, the theme logs "invalid theme mode" on every page
     html_theme_options:
       use_download_button: false
       use_fullscreen_button: false

@@ -7,25 +7,25 @@ parts:
   - caption: "The paper, section by section"
     chapters:
       - file: 01_cayley_rotation
-        title: "§2 — The Cayley rotation (eqs. 2–3)"
+        title: "01 — The Cayley rotation (§2, eqs. 2–3)"
       - file: 02_collinearity_and_elimination
-        title: "§2–3 — Collinearity, eliminating the centre (eqs. 1, 4–7)"
+        title: "02 — Collinearity, eliminating the centre (§2–3, eqs. 1, 4–7)"
       - file: 03_scale_factor_system
-        title: "§3 — The scale-factor system (eqs. 8–12)"
+        title: "03 — The scale-factor system (§3, eqs. 8–12)"
       - file: 04_groebner_dixon
-        title: "§3 — Solving eq. 12: Gröbner, Dixon, Sylvester"
+        title: "04 — Solving eq. 12: Gröbner, Dixon, Sylvester (§3)"
       - file: 05_rotation_and_centre
-        title: "§4–5 — Rotation parameters and centre (eqs. 13–16)"
+        title: "05 — Rotation parameters and centre (§4–5, eqs. 13–16)"
       - file: 08_the_method_end_to_end
-        title: "§3–5 — The method end to end (eqs. 12–16)"
+        title: "08 — The method end to end (§3–5, eqs. 12–16)"
   - caption: "Beyond the paper"
     chapters:
       - file: 06_code_generation
-        title: "Code generation: the solver from the derivation"
+        title: "06 — Code generation: the solver from the derivation"
       - file: 07_beyond_three_points
-        title: "§6 — Beyond three points; the paper's claims"
+        title: "07 — Beyond three points; the claims of §6"
       - file: 09_appendix_solver_engineering
-        title: "Appendix: solver engineering"
+        title: "09 — Appendix: solver engineering"
   - caption: "Using the code"
     chapters:
       - file: reference

@@ -19,6 +19,8 @@ from urllib.parse import unquote, urlsplit
 
 import pytest
 
+from derivations.verdicts import registry
+
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
 BUILD = NOTEBOOKS / "_build"
@@ -85,16 +87,9 @@ def test_pages_show_no_nbval_marker(book: Path) -> None:
 
 
 def test_errata_page_says_what_the_registry_says(book: Path) -> None:
-    """Every erratum of ``python -m derivations --json`` has its section on the errata page,
-    and no equation that holds is listed there."""
-    verdicts = json.loads(
-        subprocess.run(
-            [sys.executable, "-m", "derivations", "--json"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-    )
+    """Every erratum of the verdict registry (what ``python -m derivations --json`` prints) has
+    its section on the errata page, and no equation that holds is listed there."""
+    verdicts = [v.as_json() for v in registry()]  # cached within one test run
     ids = _Anchors.of(book / "errata.html")
     errata = {v["equation"] for v in verdicts if v["verdict"] == "erratum"}
     listed = {i.removeprefix("eq-") for i in ids if i.startswith("eq-")}
@@ -281,6 +276,9 @@ def test_every_page_renders_offline(book: Path, browser) -> None:
         report = _visit(browser, path)
         typeset += report["math"] - len(report["untypeset"])
         if path.name in SCREENSHOTS:
+            figure = report["page"].locator("main img")
+            if figure.count():
+                figure.first.scroll_into_view_if_needed()  # a chapter: show a figure
             report["page"].screenshot(path=str(shots / f"{path.stem}.png"))
         report["context"].close()
         if found := _problems(report, anchors):

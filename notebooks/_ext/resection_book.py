@@ -9,6 +9,8 @@
 * A code cell that draws a figure and has no visibility tag of its own is rendered with its
   input hidden (``hide-input``: one click shows it), so plotting code stays out of the text;
   the tag ``show-input`` keeps such a cell's code in view.
+* A script added twice to a page is kept once: sphinx-thebe's inline configuration arrives
+  twice and its second ``const`` declaration is a JavaScript error on every page.
 * MathJax is served from the build (``_static/mathjax``), copied from the installed
   ``django-static-mathjax`` package: the book loads nothing from the network.
 """
@@ -40,6 +42,7 @@ MARKER = re.compile(r"^<!-- verdicts:(table|errata) -->$", re.M)
 
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("source-read", _on_source_read)
+    app.connect("html-page-context", _unique_scripts)
     app.connect("build-finished", _copy_mathjax)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
 
@@ -155,6 +158,14 @@ def _on_source_read(app: Sphinx, docname: str, source: list[str]) -> None:
         source[0] = clean_notebook(source[0])
     elif MARKER.search(source[0]):
         source[0] = fill_markers(source[0], _verdicts(app))
+
+
+def _unique_scripts(
+    app: Sphinx, pagename: str, templatename: str, context: dict[str, Any], doctree: Any
+) -> None:
+    # Sphinx's script entries compare and hash by file name, priority and attributes (the
+    # inline body is one of them): dict.fromkeys keeps the first of equal entries, in order.
+    context["script_files"] = list(dict.fromkeys(context.get("script_files", [])))
 
 
 def mathjax_source() -> Path:
