@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -55,19 +56,46 @@ def _extension():
 # --- the build --------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def book() -> Path:
-    """Build the book from scratch (``--all``) with warnings as errors."""
+def _build(source: Path) -> tuple[int, str]:
+    """``jupyter-book build SOURCE --all -W``: exit status and output without colours."""
     jupyter_book = Path(sys.executable).parent / "jupyter-book"
     run = subprocess.run(
-        [str(jupyter_book), "build", str(NOTEBOOKS), "--all", "-W", "--keep-going"],
+        [str(jupyter_book), "build", str(source), "--all", "-W", "--keep-going"],
         capture_output=True,
         text=True,
         check=False,
         cwd=ROOT,
     )
-    assert run.returncode == 0, f"book build failed:\n{run.stdout[-6000:]}\n{run.stderr[-6000:]}"
+    return run.returncode, re.sub(r"\x1b\[[0-9;]*m", "", run.stdout + run.stderr)
+
+
+@pytest.fixture(scope="module")
+def book() -> Path:
+    """Build the book from scratch (``--all``) with warnings as errors."""
+    status, output = _build(NOTEBOOKS)
+    assert status == 0, f"book build failed:\n{output[-8000:]}"
     return HTML
+
+
+def test_build_fails_on_a_missing_page_link_or_figure(tmp_path: Path) -> None:
+    """With the book's own configuration, a page left out of the table of contents, a broken
+    cross-link and a missing figure each stop the build."""
+    for name in ("_config.yml", "references.bib"):
+        shutil.copy(NOTEBOOKS / name, tmp_path / name)
+    shutil.copytree(NOTEBOOKS / "_ext", tmp_path / "_ext")
+    pages = {
+        "_toc.yml": "format: jb-book\nroot: index\nchapters:\n  - file: a\n",
+        "index.md": "# Home\n\nSee [a](a.md).\n",
+        "a.md": "# A\n\n[gone](missing.ipynb) and ![figure](nofig.png)\n",
+        "b.md": "# B\n\nIn no table of contents.\n",
+    }
+    for name, text in pages.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    status, output = _build(tmp_path)
+    assert status != 0
+    assert "b.md: WARNING: document isn't included in any toctree" in output
+    assert "cross-reference target not found: 'missing.ipynb'" in output
+    assert "image file not readable: nofig.png" in output
 
 
 def _sources() -> list[Path]:

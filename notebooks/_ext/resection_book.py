@@ -42,7 +42,7 @@ MARKER = re.compile(r"^<!-- verdicts:(table|errata) -->$", re.M)
 
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("source-read", _on_source_read)
-    app.connect("html-page-context", _unique_scripts)
+    app.connect("html-page-context", _unique_scripts, priority=900)  # after those that add
     app.connect("build-finished", _copy_mathjax)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
 
@@ -163,9 +163,18 @@ def _on_source_read(app: Sphinx, docname: str, source: list[str]) -> None:
 def _unique_scripts(
     app: Sphinx, pagename: str, templatename: str, context: dict[str, Any], doctree: Any
 ) -> None:
-    # Sphinx's script entries compare and hash by file name, priority and attributes (the
-    # inline body is one of them): dict.fromkeys keeps the first of equal entries, in order.
-    context["script_files"] = list(dict.fromkeys(context.get("script_files", [])))
+    # The two copies differ only in how "no file" is spelled (None or ""), so Sphinx's own
+    # equality keeps both; compare by file and attributes (the inline body is one of them).
+    scripts = context.get("script_files")
+    if not isinstance(scripts, list):
+        return
+    seen, unique = set(), []
+    for script in scripts:
+        key = (getattr(script, "filename", None) or "", repr(getattr(script, "attributes", {})))
+        if key not in seen:
+            seen.add(key)
+            unique.append(script)
+    scripts[:] = unique  # in place: the builder renders this very list
 
 
 def mathjax_source() -> Path:
