@@ -19,7 +19,7 @@ from derivations.codegen import constants, scale_stages
 from derivations.codegen.banner import P3P_SOURCES, banner
 from derivations.codegen.catalogue import c_kernels
 from derivations.codegen.kernel import Kernel
-from derivations.codegen.names import GRAM_INPUTS, LAMBDAS, ROOT, clean, data_inputs
+from derivations.codegen.names import GRAM_INPUTS, LAMBDAS, ROOT, SIDE_INPUTS, clean, data_inputs
 from derivations.codegen.printers import CPrinter
 
 TEMPLATES = Path(__file__).resolve().parent / "c"
@@ -39,6 +39,8 @@ BLOCKS: dict[str, tuple[str, ...]] = {
     "LAM": _names(LAMBDAS),
     "IMAGE": _names(data_inputs()[:7]),
     "DIFFS": _names(data_inputs()[7:]),
+    "SIDE": _names(SIDE_INPUTS[7:13]),
+    "DIST": _names(SIDE_INPUTS[13:16]),
     "ROT": _names(alignment.ROT),
     "DUAL": _names(v for row in alignment.DUAL for v in row),
     "MEAN": _names(alignment.MEAN),

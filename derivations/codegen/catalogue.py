@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from functools import cache
 
-from derivations import alignment
+from derivations import alignment, difference_form
 from derivations import symbols as s
 from derivations.cayley import rotation_matrix as cayley_rotation_matrix
 from derivations.codegen import pose_stages as ps
@@ -18,6 +18,7 @@ from derivations.codegen.names import (
     NM,
     NV,
     PAIR_NAMES,
+    SIDE_INPUTS,
     clean,
     data_inputs,
 )
@@ -30,6 +31,9 @@ def _scale_kernels() -> tuple[Kernel, ...]:
     elim = ss.elimination()
     system, step = ss.newton_step()
     jac = ss.scale_jacobian()
+    side_system, side_step = ss.side_newton_step()
+    side_jac = difference_form.jacobian()
+    side = tuple(SIDE_INPUTS)
     data = tuple(data_inputs())
     gd = tuple(GRAM_INPUTS)
     lam = tuple(LAMBDAS)
@@ -61,6 +65,7 @@ def _scale_kernels() -> tuple[Kernel, ...]:
             "eq. 12 (derivations.scale_factors.scale_factor_system)",
             (*gd, *lam),
             tuple((f"f{p}", e) for p, e in zip(PAIR_NAMES, system, strict=True)),
+            in_c=False,
         ),
         Kernel(
             "fallback_scale",
@@ -77,6 +82,7 @@ def _scale_kernels() -> tuple[Kernel, ...]:
             "eq. 12 and its Jacobian (sympy.Matrix.jacobian, adjugate)",
             (*gd, *lam),
             tuple((f"dlam{i}", e) for i, e in zip(I3, step, strict=True)),
+            in_c=False,
         ),
         Kernel(
             "scale_jacobian",
@@ -84,6 +90,28 @@ def _scale_kernels() -> tuple[Kernel, ...]:
             "eq. 12 and its Jacobian (sympy.Matrix.jacobian)",
             (*gd, *lam),
             tuple((f"j{r + 1}{c + 1}", jac[r, c]) for r in range(3) for c in range(3)),
+            in_c=False,
+        ),
+        Kernel(
+            "side_residual",
+            "residual F of eq. 12 as |lambda_i v_i - lambda_j v_j|^2 - D_ij (eq. 11's form)",
+            "eq. 12 in eq. 11's form (derivations.difference_form.residual)",
+            side + lam,
+            tuple((f"f{p}", e) for p, e in zip(PAIR_NAMES, side_system, strict=True)),
+        ),
+        Kernel(
+            "side_newton_step",
+            "Newton step J^-1 F on eq. 12 in eq. 11's form, J = dF/dlambda",
+            "eq. 12 in eq. 11's form (derivations.difference_form) and its Jacobian (adjugate)",
+            side + lam,
+            tuple((f"dlam{i}", e) for i, e in zip(I3, side_step, strict=True)),
+        ),
+        Kernel(
+            "side_jacobian",
+            "J = dF/dlambda of eq. 12 in eq. 11's form, row-major (rows F12, F23, F31)",
+            "eq. 12 in eq. 11's form (derivations.difference_form.jacobian)",
+            side + lam,
+            tuple((f"j{r + 1}{c + 1}", side_jac[r, c]) for r in range(3) for c in range(3)),
         ),
     )
 

@@ -71,6 +71,12 @@ SOLVER = (
         "Two solutions whose lambda differ by less than this (relative) are one.",
     ),
     Constant(
+        "RESOLUTION",
+        1e3,
+        "Two solutions closer than this many units of rounding of eq. 12, amplified by "
+        "|J^-1|, cannot be told apart in float64: they are one (the same-root test).",
+    ),
+    Constant(
         "MIN_SCALE_RATIO",
         1e-7,
         "lambda_min / lambda_max below which a point counts as at the projection centre "

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from derivations import difference_form as df
 from derivations import symbols as s
 from derivations.elimination import systems as es
 
@@ -41,8 +42,9 @@ V = sp.Symbol("v")
 
 
 def clean(sym: sp.Symbol) -> str:
-    """The printable name of a symbol: X_{12} → X12, lambda_1 → lam1."""
-    return sym.name.replace("_", "").replace("{", "").replace("}", "").replace("lambda", "lam")
+    """The printable name of a symbol: X_{12} → X12, lambda_1 → lam1, \\Delta x_{12} → dx12."""
+    name = sym.name.replace("\\Delta ", "d").replace("_", "").replace("{", "").replace("}", "")
+    return name.replace("lambda", "lam")
 
 
 def data_inputs() -> list[sp.Symbol]:
@@ -58,3 +60,8 @@ def data_inputs() -> list[sp.Symbol]:
 
 GRAM_INPUTS = [*GRAM.values(), *DIST.values()]
 LAMBDAS = [s.lam[i] for i in I3]
+#: Inputs of eq. 12 in eq. 11's form (derivations.difference_form): image coordinates, z,
+#: the image differences Δx_ij, Δy_ij and the squared distances D_ij.
+SIDE_INPUTS = [v for i in I3 for v in (s.x[i], s.y[i])] + [s.z]
+SIDE_INPUTS += [v for p in s.PAIRS for v in (df.dx[p], df.dy[p])]
+SIDE_INPUTS += [df.D[p] for p in s.PAIRS]

@@ -8,8 +8,9 @@ from functools import cache
 
 import sympy as sp
 
+from derivations import difference_form
 from derivations import symbols as s
-from derivations.codegen.names import GRAM_INPUTS, I3, LAMBDAS, PRINTABLE, T, V
+from derivations.codegen.names import GRAM_INPUTS, I3, LAMBDAS, PRINTABLE, SIDE_INPUTS, T, V
 from derivations.elimination import systems as es
 
 
@@ -144,6 +145,32 @@ def scale_jacobian() -> sp.Matrix:
     """
     _, system = scale_system()
     return sp.Matrix(system).jacobian(LAMBDAS)
+
+
+@cache
+def side_newton_step() -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
+    """Residual F of eq. 12 in eq. 11's form (:mod:`derivations.difference_form`: accurate
+    where two rays are nearly parallel, where the Gram form loses ε/θ²) and the Newton step
+    J⁻¹F, formed on placeholders as in :func:`newton_step`; proved equal to eq. 12 and its
+    Jacobian by ``difference_form.proof()``, the step checked at exact rational points."""
+    if not all(difference_form.proof().values()):
+        raise RuntimeError("derivations.difference_form: its proof fails")
+    f = sp.Matrix(difference_form.residual())
+    jac = difference_form.jacobian()
+    jp = sp.Matrix(3, 3, lambda r, c: sp.Symbol(f"_J{r}{c}") if jac[r, c] != 0 else 0)
+    fp = sp.Matrix([sp.Symbol(f"_F{r}") for r in range(3)])
+    step_p = jp.adjugate() * fp / jp.det()
+    sub = {jp[r, c]: jac[r, c] for r in range(3) for c in range(3) if jac[r, c] != 0}
+    sub.update({fp[r]: f[r] for r in range(3)})
+    step = step_p.xreplace(sub)
+    expanded = (jac.adjugate() * f) / jac.det()
+    for seed in range(2):
+        point = {
+            v: sp.Rational(3 + 2 * seed + k, 7 + k) for k, v in enumerate((*SIDE_INPUTS, *LAMBDAS))
+        }
+        if (step.xreplace(point) - expanded.xreplace(point)) != sp.zeros(3, 1):
+            raise RuntimeError("structured Newton step differs from adj(J) F / det J")
+    return tuple(f), tuple(step)
 
 
 def fallback_index() -> int:

@@ -100,6 +100,7 @@ from resection._generated.constants import (  # shared with the C driver
     NEWTON_STEPS,
     ORTHOGONALITY_TOLERANCE,
     RESIDUAL_TOLERANCE,
+    RESOLUTION,
     STEP_TOLERANCE,
     TWIN,
 )
@@ -125,6 +126,9 @@ VANISHING = 1e-6
 SIGNS = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]])
 
 PAIRS = ((0, 1), (1, 2), (2, 0))  # eq. 7: (1,2), (2,3), (3,1)
+#: A candidate's eq. 12 data: the 9 Gram entries and distances, then the image coordinates,
+#: z and the image differences of eq. 11's form (:func:`_difference_inputs`).
+GRAM = 9
 FB = k.FALLBACK_INDEX  # the scale factor with a fallback (see _better_fallback)
 
 
@@ -176,9 +180,16 @@ def _all_finite(*arrays: Array) -> NDArray[np.bool_]:
     return ok
 
 
+def _difference_inputs(gs: list[Array]) -> list[Array]:
+    """The inputs of eq. 12 in eq. 11's form (image, z, image differences, distances) from a
+    candidate's data list (the :data:`GRAM` Gram entries and distances, then eq. 11's)."""
+    return [*gs[GRAM:], *gs[6:9]]
+
+
 def residual(gs: list[Array], l1: Array, l2: Array, l3: Array) -> Array:
-    """Largest relative residual |F_ij| / d_ij of eq. 12 (gs: Gram entries and distances)."""
-    f12, f23, f31 = k.scale_residual(*gs, l1, l2, l3)
+    """Largest relative residual |F_ij| / d_ij of eq. 12, evaluated in eq. 11's form
+    (accurate for nearly parallel rays); gs: see :func:`_difference_inputs`."""
+    f12, f23, f31 = k.side_residual(*_difference_inputs(gs), l1, l2, l3)
     return np.maximum(np.maximum(np.abs(f12) / gs[6], np.abs(f23) / gs[7]), np.abs(f31) / gs[8])
 
 
@@ -190,7 +201,7 @@ def _better_fallback(gs: list[Array], lams: list[Array], res: Array) -> tuple[Ar
     as a quadratic instead. Returns (λ_k, residual) per entry: the positive root with the
     smaller residual if that is below ``res``, else the given λ_k and ``res``.
     """
-    mid, rad2 = k.fallback_scale(*gs, lams[0])
+    mid, rad2 = k.fallback_scale(*gs[:GRAM], lams[0])
     root = np.sqrt(np.maximum(rad2, 0.0))
     best = lams[FB]
     for cand in (mid - root, mid + root):
@@ -207,17 +218,18 @@ def _second_root(gs: list[Array], lams: list[Array]) -> tuple[list[Array], Array
     """Start for a second solution of eq. 12 near the solution λ, and where it exists.
 
     F is quadratic: F(λ + δ) = F(λ) + J δ + Q(δ), Q(δ) = F(δ) + d (the quadratic part), J the
-    generated Jacobian ``scale_jacobian``, Q from the generated residual kernel. A second
+    generated Jacobian ``side_jacobian``, Q from the generated residual kernel. A second
     solution λ + δ has J δ + Q(δ) = 0; near a double root J is nearly
     singular and δ ≈ t n along its null direction n (a cross product of two rows of J, the pair
     with the largest one) with t = −uᵀJn / uᵀQ(n), u the left null direction (columns).
     """
-    g0 = [*gs[:6], *(np.zeros_like(v) for v in gs[6:9])]  # d = 0: the quadratic part Q
+    g0 = [*gs[:6], *(np.zeros_like(v) for v in gs[6:9]), *gs[GRAM:]]  # d = 0: the part Q
+    q_in = _difference_inputs(g0)
 
     def q(vec):
-        return np.stack(k.scale_residual(*g0, *vec), axis=-1)
+        return np.stack(k.side_residual(*q_in, *vec), axis=-1)
 
-    entries = np.broadcast_arrays(*k.scale_jacobian(*gs, *lams))  # (zeros are scalars)
+    entries = np.broadcast_arrays(*k.side_jacobian(*_difference_inputs(gs), *lams))
     jac = np.stack(entries, axis=-1).reshape(-1, 3, 3)  # (m, 3, 3): rows F_ij, columns λ_k
 
     def null(rows):  # (m, 3, 3) → the largest cross product of two of the three rows, unit
@@ -317,6 +329,7 @@ class _Block:
     """A block of problems after :func:`_normalise`: image vectors (x/z, y/z, −1), object
     points centred and scaled to unit largest offset, and eq. 12's coefficients."""
 
+    perm: NDArray[np.int64]  # (n, 3) the caller's index of each point (canonical_order)
     inv_z: Array  # (n,) 1/z
     centroid: Array  # (n, 3) of the object points
     scale: Array  # (n,) their largest offset from it (1 where that is 0 or not finite)
@@ -324,7 +337,7 @@ class _Block:
     obj: Array  # (n, 3, 3) normalised object points
     im: list[Array]  # 6 columns x_i/z, y_i/z
     diff: list[Array]  # 9 columns of the object differences of eq. 7
-    gram: list[Array]  # eq. 12: Gram entries and squared distances (k.scale_system)
+    gram: list[Array]  # eq. 12: Gram entries, squared distances; then eq. 11's inputs
 
 
 @dataclass(frozen=True)
@@ -374,9 +387,38 @@ def _solve_block(
     _collect(blk, prob, slot, lams, r, mean, alive, out)
 
 
+def canonical_order(objects: Array) -> NDArray[np.int64]:
+    """The order in which the solver takes the points of each problem (N, 3; the caller's
+    index of each): it depends on the geometry only, so the solution set does not depend on
+    the caller's order.
+
+    Point 2 (the factor the eliminant's back-substitution takes from a linear equation,
+    :data:`FB`) is the vertex opposite the longest object side, point 1 the farther of the
+    other two from it. That equation's coefficient, λ1 g12 − λ3 g23, vanishes where points 1
+    and 3 nearly coincide (two object points close together): with the longest side between
+    them it cannot.
+    """
+    # sides from pre-scaled offsets (no overflow at 1e200); one reciprocal, as in C
+    big = np.abs(objects).max(axis=(1, 2))
+    o = objects * (1.0 / np.where(big > 0, big, 1.0))[:, None, None]
+    side = np.stack(
+        [np.sum((o[:, (v + 1) % 3] - o[:, (v + 2) % 3]) ** 2, axis=-1) for v in range(3)], 1
+    )  # side[:, v]: opposite vertex v
+    apex = np.argmax(side, axis=1)
+    nxt, prv = (apex + 1) % 3, (apex + 2) % 3
+    rows = np.arange(objects.shape[0])
+    # |X_next − X_apex| is the side opposite prev, and vice versa
+    first = np.where(side[rows, prv] >= side[rows, nxt], nxt, prv)
+    return np.stack([first, apex, 3 - first - apex], axis=1)
+
+
 def _normalise(image: Array, objects: Array, z: Array) -> _Block:
-    """Step 1: z = 1, object points centred and scaled to unit largest offset, and eq. 12's
-    coefficients (similarity-invariant problem: only the conditioning changes)."""
+    """Step 1: the points in :func:`canonical_order`, z = 1, object points centred and scaled
+    to unit largest offset, eq. 12's coefficients and the inputs of its eq. 11 form
+    (similarity-invariant problem: only the conditioning changes)."""
+    perm = canonical_order(objects)
+    rows = np.arange(image.shape[0])[:, None]
+    image, objects = image[rows, perm], objects[rows, perm]
     inv_z = 1.0 / z  # one reciprocal, as in C
     img = image * inv_z[:, None, None]  # image vectors (x/z, y/z, −1): z = 1 below
     # each third first, as in C: no overflow at 1e308
@@ -390,15 +432,18 @@ def _normalise(image: Array, objects: Array, z: Array) -> _Block:
     # per-candidate columns are gathered once from these (component arrays, no stacking)
     im = [img[:, i, c] for i in range(3) for c in range(2)]
     diff = [obj[:, i, c] - obj[:, j, c] for i, j in PAIRS for c in range(3)]  # eq. 7
-    gram = list(k.scale_system(*im, np.ones(image.shape[0]), *diff))
-    return _Block(inv_z, centroid, scale, usable, obj, im, diff, gram)
+    one = np.ones(image.shape[0])
+    gram = list(k.scale_system(*im, one, *diff))
+    # eq. 11's form needs the image differences x_i − x_j, y_i − y_j (eq. 7)
+    gram += [*im, one, *(img[:, i, c] - img[:, j, c] for i, j in PAIRS for c in range(2))]
+    return _Block(perm, inv_z, centroid, scale, usable, obj, im, diff, gram)
 
 
 def _candidates(blk: _Block) -> _Candidates:
     """Step 2: eq. 12 → Grunert's eliminant → its real roots v → λ by back-substitution; a
     failed or ill-conditioned back-substitution of the fallback factor is replaced by eq. 12
     for its pair with λ1 (:func:`_fallback_candidates`)."""
-    u, ok = quartic_roots(*k.eliminant(*blk.gram))
+    u, ok = quartic_roots(*k.eliminant(*blk.gram[:GRAM]))
     ok &= (u > 0) & blk.usable[:, None]
     # near-double roots (two solutions sharing v, e.g. λ1 = λ3): the linear
     # back-substitution of the fallback factor is 0/0 there; treated as failed below
@@ -407,7 +452,7 @@ def _candidates(blk: _Block) -> _Candidates:
     twin = twin.any(axis=-1) & ok
     prob, slot = np.nonzero(ok)
     g = [v[prob] for v in blk.gram]
-    lams = list(k.back_substitution(*g, u[prob, slot]))
+    lams = list(k.back_substitution(*g[:GRAM], u[prob, slot]))
     other = 3 - FB  # the factor given by the root itself (with λ1)
     alive = _all_finite(lams[0], lams[other]) & (lams[0] > 0) & (lams[other] > 0)
     lams[0], lams[other] = (np.where(alive, lams[i], 1.0) for i in (0, other))
@@ -435,7 +480,7 @@ def _fallback_candidates(prob, slot, g, lams, alive, bad):
     farther from it is added. Returns (prob, slot, g, lams, alive), extended.
     """
     gb = [v[bad] for v in g]
-    mid, rad2 = k.fallback_scale(*gb, lams[0][bad])
+    mid, rad2 = k.fallback_scale(*gb[:GRAM], lams[0][bad])
     root = np.sqrt(np.maximum(rad2, 0.0))
     lo, hi = mid - root, mid + root
     lams = list(lams)
@@ -495,7 +540,7 @@ def _newton(g: list[Array], l1: Array, l2: Array, l3: Array, near: Array, alive:
     start = (l1, l2, l3)
     settled = ~near
     for _ in range(NEWTON_STEPS):
-        s1, s2, s3 = k.newton_step(*g, l1, l2, l3)
+        s1, s2, s3 = k.side_newton_step(*_difference_inputs(g), l1, l2, l3)
         fine = _all_finite(s1, s2, s3)
         l1, l2, l3 = (np.where(fine, v - dv, v) for v, dv in ((l1, s1), (l2, s2), (l3, s3)))
         settled = ~near | _negligible((s1, s2, s3), (l1, l2, l3))
@@ -534,7 +579,7 @@ def _more_steps(gs, start, lams, res, near, settled):
             break
         ga = [v[act] for v in gs]
         la = [v[act] for v in s_l]
-        s1, s2, s3 = k.newton_step(*ga, *la)
+        s1, s2, s3 = k.side_newton_step(*_difference_inputs(ga), *la)
         fine = _all_finite(s1, s2, s3)
         la = [np.where(fine, v - dv, v) for v, dv in zip(la, (s1, s2, s3), strict=True)]
         for v, nv in zip(s_l, la, strict=True):
@@ -705,21 +750,22 @@ def _collect(blk: _Block, prob, slot, lams, r, mean, alive, out: P3PBatch) -> No
     lam_slots[p, sl] = lam_norm
     valid = np.zeros((n, SLOTS), dtype=bool)
     valid[p, sl] = True
-    valid, rank = _ranks(lam_slots, valid)
+    valid, rank = _ranks(lam_slots, valid, blk)
     keep = valid[p, sl] & (rank[p, sl] < 4)  # P3P has at most four solutions
     p, rk = p[keep], rank[p[keep], sl[keep]]
     sel = np.nonzero(alive)[0][keep]
     out.rotation[p, rk] = np.stack([v[sel] for v in r], axis=-1).reshape(-1, 3, 3)
     centre = np.stack([v[sel] for v in mean], axis=-1)
     out.centre[p, rk] = blk.centroid[p] + blk.scale[p, None] * centre
-    out.scales[p, rk] = (lam_norm * factor[:, None])[keep]
+    back = np.argsort(blk.perm, axis=1)[p]  # the caller's point order
+    out.scales[p, rk] = np.take_along_axis((lam_norm * factor[:, None])[keep], back, axis=1)
     out.valid[p, rk] = True
 
 
-def _ranks(lam_slots: Array, valid_all: NDArray[np.bool_]):
-    """(valid, rank) per problem and slot: a slot repeating an earlier valid one (relative
-    distance of λ below :data:`DUPLICATE_TOLERANCE`) is invalid; rank = position among the
-    problem's valid slots by increasing λ1 (stable in slot)."""
+def _ranks(lam_slots: Array, valid_all: NDArray[np.bool_], blk: _Block):
+    """(valid, rank) per problem and slot: a slot repeating a valid one (:func:`_unique`) is
+    invalid; rank = position among the problem's valid slots by increasing λ of the caller's
+    point 1 (stable in slot)."""
     n = lam_slots.shape[0]
     # the occupied slots of each problem first, in slot order (stable): the pairwise stages
     # below then cost (most occupied)², not SLOTS²
@@ -730,8 +776,10 @@ def _ranks(lam_slots: Array, valid_all: NDArray[np.bool_]):
     lam_slots, valid = lam_slots[rows, order], valid_all[rows, order]
     multi = np.nonzero(valid.sum(axis=1) >= 2)[0]  # only there can duplicates occur
     if multi.size:
-        valid[multi] = _unique(lam_slots[multi], valid[multi])
-    key = np.where(valid, lam_slots[..., 0], np.inf)
+        data = [v[multi][:, None] for v in blk.gram]
+        valid[multi] = _unique(lam_slots[multi], valid[multi], data)
+    first = np.argmin(blk.perm, axis=1)  # where the caller's point 1 went
+    key = np.where(valid, np.take_along_axis(lam_slots, first[:, None, None], 2)[..., 0], np.inf)
     idx = np.arange(slots)
     before = (key[:, None, :] < key[:, :, None]) | (
         (key[:, None, :] == key[:, :, None]) & (idx[None, :] < idx[:, None])
@@ -743,16 +791,60 @@ def _ranks(lam_slots: Array, valid_all: NDArray[np.bool_]):
     return valid_all, rank
 
 
-def _unique(ls: Array, vm: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """``vm`` without the slots that repeat an earlier slot that stays (ls: (m, slots, 3))."""
+def _unique(ls: Array, vm: NDArray[np.bool_], data: list[Array]) -> NDArray[np.bool_]:
+    """``vm`` without the slots that are the same root of eq. 12 as a better-fitting slot
+    that stays (ls: (m, slots, 3); data: the problems' eq. 12 data, see _difference_inputs).
+
+    Two slots are one root where their λ are within :data:`DUPLICATE_TOLERANCE` (relative)
+    or where :func:`same_root` says so; of such copies the one with the smallest residual of
+    eq. 12 stays."""
     size2 = np.sum(ls * ls, axis=-1)
     diff = ls[:, :, None, :] - ls[:, None, :, :]
     gap2 = np.sum(diff * diff, axis=-1)  # (m, slots, slots)
     # |gap|² ≤ 2 tol² (|λ|² + |λ'|²): the relative test without square roots (as in C)
     same = gap2 <= 2.0 * DUPLICATE_TOLERANCE**2 * (size2[:, :, None] + size2[:, None, :])
-    for i in range(ls.shape[1] - 1):  # slot j goes if it repeats an earlier slot that stays
-        vm[:, i + 1 :] &= ~(same[:, i, i + 1 :] & vm[:, i : i + 1])
+    near = same_root(ls, data)
+    same |= near | np.swapaxes(near, 1, 2)
+    fit = residual(data, *np.moveaxis(ls, -1, 0))
+    by_fit = np.argsort(np.where(vm, fit, np.inf), axis=1, kind="stable")
+    rows = np.arange(ls.shape[0])[:, None]
+    vs, ss = vm[rows, by_fit], same[rows[:, :, None], by_fit[:, :, None], by_fit[:, None, :]]
+    for i in range(ls.shape[1] - 1):  # a slot goes if it repeats a better-fitting one
+        vs[:, i + 1 :] &= ~(ss[:, i, i + 1 :] & vs[:, i : i + 1])
+    vm[rows, by_fit] = vs
     return vm
+
+
+def same_root(lam: Array, data: list[Array]) -> NDArray[np.bool_]:
+    """(m, s, s): slot b is the same solution of eq. 12 as slot a (lam (m, s, 3) normalised).
+
+    F is quadratic, so its Jacobian is Lipschitz: ‖J(λ) − J(λ')‖ ≤ L |λ − λ'| with
+    L = 2 (Σ_ij (|v_i| + |v_j|)² (|v_i|² + |v_j|²))^½ (rows 2 u_ij·v_i, −2 u_ij·v_j). By
+    Kantorovich's theorem a root λ of F is the only one within 2 σ_min(J(λ)) / L of it; with
+    σ_min ≥ 1/‖J⁻¹‖_F, a candidate closer than 1/(L ‖J(λ)⁻¹‖_F) to a converged λ is the same
+    root — however close two *distinct* roots are elsewhere (near a double root σ_min → 0).
+    Closer than :data:`RESOLUTION` units of rounding of F amplified by ‖J⁻¹‖ they cannot be
+    told apart in float64 either (objects normalised to unit offset: F rounds at about ε).
+    """
+    im = data[GRAM : GRAM + 6]
+    size2 = [im[2 * i] ** 2 + im[2 * i + 1] ** 2 + 1.0 for i in range(3)]
+    lip2 = sum(
+        (np.sqrt(size2[i]) + np.sqrt(size2[j])) ** 2 * (size2[i] + size2[j]) for i, j in PAIRS
+    )
+    jac = k.side_jacobian(*_difference_inputs(data), *np.moveaxis(lam, -1, 0))
+    jac = np.stack(np.broadcast_arrays(*jac), axis=-1).reshape((*lam.shape[:2], 3, 3))
+    rows = [jac[..., r, :] for r in range(3)]
+    adj = np.stack(
+        [np.cross(rows[1], rows[2]), np.cross(rows[2], rows[0]), np.cross(rows[0], rows[1])],
+        axis=-1,
+    )  # columns of adj(J)
+    det = np.sum(rows[0] * adj[..., 0], axis=-1)
+    inv_f2 = np.sum(adj * adj, axis=(-1, -2)) / (det * det)  # ‖J⁻¹‖_F²
+    gap = lam[:, None, :, :] - lam[:, :, None, :]  # [a, b] = λ_b − λ_a
+    gap2 = np.sum(gap * gap, axis=-1)
+    certain = gap2 * (4.0 * lip2)[..., None] * inv_f2[:, :, None] <= 1.0
+    blurred = gap2 <= (RESOLUTION * np.finfo(float).eps) ** 2 * inv_f2[:, :, None]
+    return certain | blurred
 
 
 # ------------------------------------------------------------------------------------- API

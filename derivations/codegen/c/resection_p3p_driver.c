@@ -11,26 +11,34 @@
  */
 #include "resection_p3p.h"
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 
 #include "resection_p3p_kernels.h"
 
-/* One buffer serves the kernels that read (g, d, lambda), and back_substitution (g, d, v)
- * and fallback_scale (g, d, lambda1) read its front: their layouts must agree. */
-#define RP3P_EQ12_SIZE RP3P_SCALE_RESIDUAL_IN_SIZE
-#define RP3P_EQ12_GD RP3P_SCALE_RESIDUAL_IN_GD
-#define RP3P_EQ12_LAM RP3P_SCALE_RESIDUAL_IN_LAM
-#if RP3P_NEWTON_STEP_IN_SIZE != RP3P_EQ12_SIZE || RP3P_NEWTON_STEP_IN_GD != RP3P_EQ12_GD || \
-    RP3P_NEWTON_STEP_IN_LAM != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_GD != RP3P_EQ12_GD ||  \
-    RP3P_SCALE_JACOBIAN_IN_LAM != RP3P_EQ12_LAM || RP3P_BACK_SUBSTITUTION_IN_GD != RP3P_EQ12_GD || \
-    RP3P_BACK_SUBSTITUTION_IN_v != RP3P_EQ12_LAM || RP3P_FALLBACK_SCALE_IN_GD != RP3P_EQ12_GD || \
-    RP3P_FALLBACK_SCALE_IN_lam1 != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_SIZE != RP3P_EQ12_SIZE
+/* One buffer serves back_substitution (g, d, v) and fallback_scale (g, d, lambda1): their
+ * layouts must agree. Another serves the kernels of eq. 12 in eq. 11's form, which read
+ * (image, image differences, D, lambda). */
+#define RP3P_EQ12_SIZE RP3P_BACK_SUBSTITUTION_IN_SIZE
+#define RP3P_EQ12_GD RP3P_BACK_SUBSTITUTION_IN_GD
+#define RP3P_EQ12_LAM RP3P_BACK_SUBSTITUTION_IN_v
+#define RP3P_SIDE_SIZE RP3P_SIDE_RESIDUAL_IN_SIZE
+#define RP3P_SIDE_LAM RP3P_SIDE_RESIDUAL_IN_LAM
+#if RP3P_FALLBACK_SCALE_IN_GD != RP3P_EQ12_GD || RP3P_FALLBACK_SCALE_IN_lam1 != RP3P_EQ12_LAM ||    \
+    RP3P_SIDE_NEWTON_STEP_IN_SIZE != RP3P_SIDE_SIZE || RP3P_SIDE_JACOBIAN_IN_SIZE != RP3P_SIDE_SIZE || \
+    RP3P_SIDE_NEWTON_STEP_IN_LAM != RP3P_SIDE_LAM || RP3P_SIDE_JACOBIAN_IN_LAM != RP3P_SIDE_LAM ||  \
+    RP3P_SIDE_NEWTON_STEP_IN_DIST != RP3P_SIDE_RESIDUAL_IN_DIST ||                                \
+    RP3P_SIDE_JACOBIAN_IN_DIST != RP3P_SIDE_RESIDUAL_IN_DIST ||                                   \
+    RP3P_SIDE_NEWTON_STEP_IN_IMAGE != RP3P_SIDE_RESIDUAL_IN_IMAGE ||                              \
+    RP3P_SIDE_JACOBIAN_IN_IMAGE != RP3P_SIDE_RESIDUAL_IN_IMAGE ||                                 \
+    RP3P_SIDE_NEWTON_STEP_IN_SIDE != RP3P_SIDE_RESIDUAL_IN_SIDE ||                                \
+    RP3P_SIDE_JACOBIAN_IN_SIDE != RP3P_SIDE_RESIDUAL_IN_SIDE
 #error "the eq. 12 kernels no longer share the input layout the driver assumes"
 #endif
 /* Outputs read as vectors from index 0: lambda steps, the row-major Jacobian. */
-#if RP3P_NEWTON_STEP_OUT_dlam1 != 0 || RP3P_SCALE_JACOBIAN_OUT_j11 != 0 || \
-    RP3P_SCALE_JACOBIAN_OUT_j21 != 3 || RP3P_SCALE_JACOBIAN_OUT_j31 != 6 ||   \
+#if RP3P_SIDE_NEWTON_STEP_OUT_dlam1 != 0 || RP3P_SIDE_JACOBIAN_OUT_j11 != 0 || \
+    RP3P_SIDE_JACOBIAN_OUT_j21 != 3 || RP3P_SIDE_JACOBIAN_OUT_j31 != 6 ||    \
     RP3P_ALIGNMENT_OUT_r11 != 0 || RP3P_BACK_SUBSTITUTION_OUT_lam1 != 0 ||    \
     RP3P_POINT_CENTRES_OUT_X0_1 != 0 || RP3P_MEAN_CENTRE_OUT_X0 != 0
 #error "a kernel's outputs are no longer in the order the driver reads them"
@@ -119,22 +127,26 @@ static int rp3p_finite(const double *v, int n)
     return z == 0.0;
 }
 
-/* Largest relative residual |F_ij| / d_ij of eq. 12 at in = (g, d, lambda); w = 1 / d. */
-static double rp3p_residual(const double in[RP3P_EQ12_SIZE], const double w[3])
+/* Largest relative residual |F_ij| / d_ij of eq. 12 in eq. 11's form at in = (image, image
+ * differences, D, lambda); w = 1 / d. */
+static double rp3p_residual(const double in[RP3P_SIDE_SIZE], const double w[3])
 {
-    double f[RP3P_SCALE_RESIDUAL_OUT_SIZE], r0, r1, r2;
-    scale_residual(in, f);
-    r0 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f12]) * w[0];
-    r1 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f23]) * w[1];
-    r2 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f31]) * w[2];
+    double f[RP3P_SIDE_RESIDUAL_OUT_SIZE], r0, r1, r2;
+    side_residual(in, f);
+    r0 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f12]) * w[0];
+    r1 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f23]) * w[1];
+    r2 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f31]) * w[2];
     return r0 > r1 ? (r0 > r2 ? r0 : r2) : (r1 > r2 ? r1 : r2);
 }
 
-/* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 = in[EQ12_LAM]
- * (fallback_scale on the front of the eq. 12 buffer); root is 0 for a complex pair. */
-static double rp3p_fallback_roots(const double in[RP3P_EQ12_SIZE], double *root)
+/* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 (fallback_scale
+ * on g, d); root is 0 for a complex pair. */
+static double rp3p_fallback_roots(const double gd[RP3P_GD_SIZE], double lam1, double *root)
 {
-    double quad[RP3P_FALLBACK_SCALE_OUT_SIZE];
+    double quad[RP3P_FALLBACK_SCALE_OUT_SIZE], in[RP3P_FALLBACK_SCALE_IN_SIZE];
+    int i;
+    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_FALLBACK_SCALE_IN_GD + i] = gd[i];
+    in[RP3P_FALLBACK_SCALE_IN_lam1] = lam1;
     fallback_scale(in, quad);
     *root = sqrt(quad[RP3P_FALLBACK_SCALE_OUT_rad2] > 0 ? quad[RP3P_FALLBACK_SCALE_OUT_rad2] : 0.0);
     return quad[RP3P_FALLBACK_SCALE_OUT_mid];
@@ -143,11 +155,12 @@ static double rp3p_fallback_roots(const double in[RP3P_EQ12_SIZE], double *root)
 /* The fallback factor lambda_k (k = RP3P_FALLBACK_INDEX) from lambda1 by eq. 12: of the two
  * roots, the positive one with the smaller residual replaces lambda_k in `in` if that
  * residual is below res; returns the residual kept. */
-static double rp3p_better_fallback(double in[RP3P_EQ12_SIZE], const double w[3], double res)
+static double rp3p_better_fallback(const double gd[RP3P_GD_SIZE], double in[RP3P_SIDE_SIZE],
+                                   const double w[3], double res)
 {
-    double *fb = in + RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX, keep = *fb, root, mid;
+    double *fb = in + RP3P_SIDE_LAM + RP3P_FALLBACK_INDEX, keep = *fb, root, mid;
     int sg;
-    mid = rp3p_fallback_roots(in, &root);
+    mid = rp3p_fallback_roots(gd, in[RP3P_SIDE_LAM], &root);
     for (sg = -1; sg <= 1; sg += 2) {
         double rb;
         *fb = mid + sg * root;
@@ -283,20 +296,20 @@ static int rp3p_null(const double jac[9], int transpose, double v[3])
  * resection/p3p.py): F(lam + t n) = t J n + t^2 Q(n) with Q the quadratic part (F at d = 0),
  * J the generated Jacobian of eq. 12, n and u the null directions of J (rows / columns),
  * t = -u.Jn / u.Q(n). Returns 0 where there is none. */
-static int rp3p_second_root(const double gd[RP3P_GD_SIZE], const double lam[3], double out[3])
+static int rp3p_second_root(const double side[RP3P_SIDE_SIZE], const double lam[3], double out[3])
 {
-    double in[RP3P_EQ12_SIZE], q0[RP3P_EQ12_SIZE], qv[RP3P_SCALE_RESIDUAL_OUT_SIZE];
-    double jac[RP3P_SCALE_JACOBIAN_OUT_SIZE], n[3], u[3], jn = 0.0, qn = 0.0, t;
+    double in[RP3P_SIDE_SIZE], q0[RP3P_SIDE_SIZE], qv[RP3P_SIDE_RESIDUAL_OUT_SIZE];
+    double jac[RP3P_SIDE_JACOBIAN_OUT_SIZE], n[3], u[3], jn = 0.0, qn = 0.0, t;
     int i;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = q0[RP3P_EQ12_GD + i] = gd[i];
-    for (i = 0; i < 3; ++i) { /* d = 0: the quadratic part */
-        q0[RP3P_SCALE_RESIDUAL_IN_d12 + i] = 0.0;
-        in[RP3P_EQ12_LAM + i] = lam[i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = q0[i] = side[i];
+    for (i = 0; i < 3; ++i) { /* D = 0: the quadratic part */
+        q0[RP3P_SIDE_RESIDUAL_IN_DIST + i] = 0.0;
+        in[RP3P_SIDE_LAM + i] = lam[i];
     }
-    scale_jacobian(in, jac);
+    side_jacobian(in, jac);
     if (!rp3p_null(jac, 0, n) || !rp3p_null(jac, 1, u)) return 0;
-    for (i = 0; i < 3; ++i) q0[RP3P_EQ12_LAM + i] = n[i];
-    scale_residual(q0, qv);
+    for (i = 0; i < 3; ++i) q0[RP3P_SIDE_LAM + i] = n[i];
+    side_residual(q0, qv);
     for (i = 0; i < 3; ++i) {
         const double *row = jac + 3 * i;
         jn += u[i] * (row[0] * n[0] + row[1] * n[1] + row[2] * n[2]);
@@ -314,12 +327,14 @@ struct rp3p_problem {
     double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_collect */
     double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
     double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
+    double side[RP3P_SIDE_SIZE];             /* eq. 11's form: image, differences, D */
     double roots[4], extra[4][3];            /* eliminant roots; second candidates (lambda) */
     int nroots, nextra, twin[4], second[4];  /* twin: near-double root; second: from one */
     double ain[RP3P_ALIGNMENT_IN_SIZE];      /* alignment input: B^-1 and the image block */
     double cin[RP3P_MEAN_CENTRE_IN_SIZE];    /* mean_centre input: mean point, image block */
     double objframe[3][3];                   /* the object side of the triad, once needed */
     int have_frame;
+    int perm[3], first;                      /* canonical order; where the caller's point 1 is */
 };
 
 /* Stage normalise: checks the input; image vectors (x/z, y/z, -1); objects centred, largest
@@ -375,8 +390,17 @@ static void rp3p_candidates(struct rp3p_problem *p)
 {
     double e[RP3P_ELIMINANT_OUT_SIZE];
     int i, j;
+    const double *img = p->data + RP3P_SCALE_SYSTEM_IN_IMAGE;
     scale_system(p->data, p->gd);
-    for (i = 0; i < 3; ++i) p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+    for (i = 0; i < 3; ++i) {
+        p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        /* eq. 11's form: the image differences x_i - x_j, y_i - y_j (eq. 7) */
+        p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i] = img[2 * i] - img[2 * ((i + 1) % 3)];
+        p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i + 1] =
+            img[2 * i + 1] - img[2 * ((i + 1) % 3) + 1];
+    }
+    for (i = 0; i < RP3P_IMAGE_SIZE; ++i) p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + i] = img[i];
     eliminant(p->gd, e);
     p->nroots = rp3p_quartic_roots(e, p->roots);
     p->nextra = 0;
@@ -401,11 +425,10 @@ static void rp3p_add_extra(struct rp3p_problem *p, const double lam[3], double v
 /* The back-substitution of root j failed (0/0 where two solutions share the root, e.g. two
  * points at equal depth) or the root is a twin: lambda_k from eq. 12 for its pair with
  * lambda1; when both roots are usable, both become candidates. in = (g, d, lambda1, ...). */
-static void rp3p_fallback_start(struct rp3p_problem *p, double in[RP3P_EQ12_SIZE], double lam[3])
+static void rp3p_fallback_start(struct rp3p_problem *p, double lam[3])
 {
     double root, mid, lo, hi, *fb = lam + RP3P_FALLBACK_INDEX;
-    in[RP3P_EQ12_LAM] = lam[0];
-    mid = rp3p_fallback_roots(in, &root);
+    mid = rp3p_fallback_roots(p->gd, lam[0], &root);
     lo = mid - root;
     hi = mid + root;
     if (!isfinite(*fb) || !(*fb > 0)) {
@@ -438,10 +461,12 @@ static int rp3p_start(struct rp3p_problem *p, int j, double lam[3])
     if (isfinite(*fb) && !(*fb > 0) && !p->twin[j]) {
         /* a negative factor that satisfies eq. 12 is a real but non-physical solution:
          * dropped (the fallback would restart Newton from a point that is none) */
-        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
-        if (rp3p_residual(in, p->w) <= RP3P_RESIDUAL_TOLERANCE) return 0;
+        double side[RP3P_SIDE_SIZE];
+        for (i = 0; i < RP3P_SIDE_SIZE; ++i) side[i] = p->side[i];
+        for (i = 0; i < 3; ++i) side[RP3P_SIDE_LAM + i] = lam[i];
+        if (rp3p_residual(side, p->w) <= RP3P_RESIDUAL_TOLERANCE) return 0;
     }
-    if (!isfinite(*fb) || !(*fb > 0) || p->twin[j]) rp3p_fallback_start(p, in, lam);
+    if (!isfinite(*fb) || !(*fb > 0) || p->twin[j]) rp3p_fallback_start(p, lam);
     return 1;
 }
 
@@ -449,16 +474,16 @@ static int rp3p_start(struct rp3p_problem *p, int j, double lam[3])
  * ill-conditioned where its denominator vanishes, so restart from the other two start values
  * and the better root of eq. 12 for the fallback factor, if that is better. Returns the
  * residual at lam (in holds lam). */
-static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_EQ12_SIZE],
+static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_SIDE_SIZE],
                            const double start[3], double lam[3], double res)
 {
-    double trial[RP3P_EQ12_SIZE];
+    double trial[RP3P_SIDE_SIZE];
     int i;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) trial[RP3P_EQ12_GD + i] = in[RP3P_EQ12_GD + i];
-    for (i = 0; i < 3; ++i) trial[RP3P_EQ12_LAM + i] = start[i];
-    trial[RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX] = lam[RP3P_FALLBACK_INDEX];
-    if (rp3p_better_fallback(trial, p->w, res) < res) {
-        for (i = 0; i < 3; ++i) lam[i] = in[RP3P_EQ12_LAM + i] = trial[RP3P_EQ12_LAM + i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) trial[i] = in[i];
+    for (i = 0; i < 3; ++i) trial[RP3P_SIDE_LAM + i] = start[i];
+    trial[RP3P_SIDE_LAM + RP3P_FALLBACK_INDEX] = lam[RP3P_FALLBACK_INDEX];
+    if (rp3p_better_fallback(p->gd, trial, p->w, res) < res) {
+        for (i = 0; i < 3; ++i) lam[i] = in[RP3P_SIDE_LAM + i] = trial[RP3P_SIDE_LAM + i];
         res = rp3p_residual(in, p->w);
     }
     return res;
@@ -477,12 +502,12 @@ static int rp3p_negligible(const double step[3], const double lam[3], double tol
  * is a solution: converged, finite, positive, no point (nearly) at the projection centre. */
 static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
 {
-    double in[RP3P_EQ12_SIZE], start[3], step[RP3P_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
+    double in[RP3P_SIDE_SIZE], start[3], step[RP3P_SIDE_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
     int i, it, accepted = 0, settled = !near;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = p->gd[i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
     for (i = 0; i < 3; ++i) start[i] = lam[i];
     for (it = 0; it < RP3P_NEWTON_STEPS + RP3P_EXTRA_NEWTON_STEPS; ++it) {
-        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+        for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
         res = -1.0;
         if (it >= RP3P_NEWTON_STEPS) { /* further steps only while not converged */
             res = rp3p_residual(in, p->w);
@@ -492,7 +517,7 @@ static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
                 if (res <= RP3P_CONVERGED_TOLERANCE && settled) break;
             }
         }
-        newton_step(in, step);
+        side_newton_step(in, step);
         if (rp3p_finite(step, 3))
             for (i = 0; i < 3; ++i) lam[i] -= step[i];
         if (near)
@@ -506,7 +531,7 @@ static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
         }
         res = -1.0;
     }
-    for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
     if (res < 0 && !accepted) res = rp3p_residual(in, p->w);
     if (!(accepted || res <= RP3P_RESIDUAL_TOLERANCE) || !rp3p_finite(lam, 3) || !(lam[0] > 0) ||
         !(lam[1] > 0) || !(lam[2] > 0))
@@ -558,31 +583,93 @@ static int rp3p_rotation(struct rp3p_problem *p, const double lam[3], double r[9
     return rp3p_finite(r, 9) && rp3p_finite(mean, 3);
 }
 
-/* The solutions so far, normalised (lambda for unit object scale), by increasing lambda_1. */
+/* The solutions so far, normalised (lambda for unit object scale), by increasing lambda of
+ * the caller's point 1; fit: the residual of eq. 12. */
 struct rp3p_solutions {
-    double lam[4][3], size2[4];
+    double lam[4][3], size2[4], fit[4];
     int count;
 };
 
-/* Stage collect: drops lam if it duplicates a solution (|gap|^2 <= 2 tol^2 (|l|^2 + |l'|^2))
- * or four are known; else inserts it by increasing lambda_1, undoing the normalisation of
- * the centre. */
+/* Whether b is the same root of eq. 12 as the solution a (see same_root in
+ * resection/solver.py): |b - a| <= 1 / (L |J(a)^-1|_F), within which a root of the quadratic
+ * F is unique (Kantorovich; L the Lipschitz constant of J), or closer than RP3P_RESOLUTION
+ * units of rounding amplified by |J(a)^-1|_F. */
+static int rp3p_same_root(const struct rp3p_problem *p, const double a[3], const double b[3])
+{
+    const double *img = p->side + RP3P_SIDE_RESIDUAL_IN_IMAGE;
+    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE], adj[9], size2[3], lip2 = 0.0;
+    double det, inv2 = 0.0, gap2 = 0.0;
+    int i;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) {
+        in[RP3P_SIDE_LAM + i] = a[i];
+        size2[i] = img[2 * i] * img[2 * i] + img[2 * i + 1] * img[2 * i + 1] + 1.0;
+        gap2 += (b[i] - a[i]) * (b[i] - a[i]);
+    }
+    for (i = 0; i < 3; ++i) {
+        const int k = (i + 1) % 3;
+        const double t = sqrt(size2[i]) + sqrt(size2[k]);
+        lip2 += t * t * (size2[i] + size2[k]);
+    }
+    side_jacobian(in, j);
+    for (i = 0; i < 3; ++i) { /* columns of adj(J): cross products of rows */
+        const double *r1 = j + 3 * ((i + 1) % 3), *r2 = j + 3 * ((i + 2) % 3);
+        adj[3 * 0 + i] = r1[1] * r2[2] - r1[2] * r2[1];
+        adj[3 * 1 + i] = r1[2] * r2[0] - r1[0] * r2[2];
+        adj[3 * 2 + i] = r1[0] * r2[1] - r1[1] * r2[0];
+    }
+    det = j[0] * adj[0] + j[1] * adj[3] + j[2] * adj[6];
+    for (i = 0; i < 9; ++i) inv2 += adj[i] * adj[i];
+    inv2 /= det * det; /* |J^-1|_F^2 */
+    return gap2 * 4.0 * lip2 * inv2 <= 1.0 ||
+           gap2 <= RP3P_RESOLUTION * RP3P_RESOLUTION * DBL_EPSILON * DBL_EPSILON * inv2;
+}
+
+/* Removes solution pos of s (the later ones move up). */
+static void rp3p_drop(struct rp3p_solutions *s, int pos, double rotation[4][3][3],
+                      double centre[4][3])
+{
+    int i, c;
+    for (--s->count; pos < s->count; ++pos) {
+        s->size2[pos] = s->size2[pos + 1];
+        s->fit[pos] = s->fit[pos + 1];
+        for (i = 0; i < 3; ++i) {
+            s->lam[pos][i] = s->lam[pos + 1][i];
+            centre[pos][i] = centre[pos + 1][i];
+            for (c = 0; c < 3; ++c) rotation[pos][i][c] = rotation[pos + 1][i][c];
+        }
+    }
+}
+
+/* Stage collect: where lam is the same root as a solution already kept (|gap|^2 <= 2 tol^2
+ * (|l|^2 + |l'|^2), or rp3p_same_root either way), the one with the smaller residual stays;
+ * at most four; kept by increasing lambda of the caller's point 1, the normalisation of the
+ * centre undone. */
 static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
                          const double mean[3], struct rp3p_solutions *s,
                          double rotation[4][3][3], double centre[4][3])
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
+    const int key = p->first;
+    double in[RP3P_SIDE_SIZE], fit;
     int i, c, pos;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
+    fit = rp3p_residual(in, p->w);
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
         const double g2 = s->lam[pos][2] - lam[2];
         if (g0 * g0 + g1 * g1 + g2 * g2 <=
-            2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]))
-            return;
+                2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]) ||
+            rp3p_same_root(p, s->lam[pos], lam) || rp3p_same_root(p, lam, s->lam[pos])) {
+            if (!(fit < s->fit[pos])) return;
+            rp3p_drop(s, pos--, rotation, centre);
+        }
     }
     if (s->count == 4) return;
-    for (pos = s->count; pos > 0 && s->lam[pos - 1][0] > lam[0]; --pos) {
+    for (pos = s->count; pos > 0 && s->lam[pos - 1][key] > lam[key]; --pos) {
         s->size2[pos] = s->size2[pos - 1];
+        s->fit[pos] = s->fit[pos - 1];
         for (i = 0; i < 3; ++i) {
             s->lam[pos][i] = s->lam[pos - 1][i];
             centre[pos][i] = centre[pos - 1][i];
@@ -590,12 +677,53 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
         }
     }
     s->size2[pos] = size2;
+    s->fit[pos] = fit;
     for (i = 0; i < 3; ++i) {
         s->lam[pos][i] = lam[i];
         centre[pos][i] = p->centroid[i] + p->scale * mean[i];
         for (c = 0; c < 3; ++c) rotation[pos][i][c] = r[3 * i + c];
     }
     ++s->count;
+}
+
+/* The order in which the solver takes the points (see canonical_order in resection/solver.py):
+ * point 2 is the vertex opposite the longest object side, point 1 the farther of the other two
+ * from it. perm[k] is the caller's index of the solver's point k. Sides from pre-scaled offsets
+ * (no overflow at 1e200). */
+static void rp3p_canonical_order(const double object[3][3], int perm[3])
+{
+    double big = 0.0, side[3], inv;
+    int v, c, apex = 0, next, prev;
+    for (v = 0; v < 3; ++v)
+        for (c = 0; c < 3; ++c) big = fabs(object[v][c]) > big ? fabs(object[v][c]) : big;
+    inv = big > 0 ? 1.0 / big : 1.0;
+    for (v = 0; v < 3; ++v) { /* side[v]: opposite vertex v */
+        const int a = (v + 1) % 3, b = (v + 2) % 3;
+        side[v] = 0.0;
+        for (c = 0; c < 3; ++c) {
+            const double d = object[a][c] * inv - object[b][c] * inv;
+            side[v] += d * d;
+        }
+    }
+    for (v = 1; v < 3; ++v)
+        if (side[v] > side[apex]) apex = v;
+    next = (apex + 1) % 3;
+    prev = (apex + 2) % 3;
+    perm[0] = side[prev] >= side[next] ? next : prev; /* |X_next - X_apex| is side[prev] */
+    perm[1] = apex;
+    perm[2] = 3 - perm[0] - apex;
+}
+
+/* The problem in the canonical order: im, ob the points as the solver takes them. */
+static void rp3p_reorder(const double image[3][2], const double object[3][3], double im[3][2],
+                         double ob[3][3], int perm[3])
+{
+    int i, c;
+    rp3p_canonical_order(object, perm);
+    for (i = 0; i < 3; ++i) {
+        for (c = 0; c < 2; ++c) im[i][c] = image[perm[i]][c];
+        for (c = 0; c < 3; ++c) ob[i][c] = object[perm[i]][c];
+    }
 }
 
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
@@ -610,9 +738,13 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 {
     struct rp3p_problem p;
     struct rp3p_solutions s;
+    double im[3][2], ob[3][3];
     int i, j;
     s.count = 0;
-    if (!rp3p_normalise(image, object, camera_constant, &p)) return 0;
+    rp3p_reorder(image, object, im, ob, p.perm);
+    if (!rp3p_normalise((const double(*)[2])im, (const double(*)[3])ob, camera_constant, &p))
+        return 0;
+    p.first = p.perm[0] == 0 ? 0 : (p.perm[1] == 0 ? 1 : 2);
     rp3p_candidates(&p);
     for (j = 0; j < p.nroots + p.nextra; ++j) { /* (second candidates are appended) */
         const int near = j >= p.nroots || p.twin[j];
@@ -622,12 +754,12 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
          * starts: from a converged near candidate also start at the second root along the
          * null direction of J (duplicates are dropped by rp3p_collect) */
         if (near && !(j >= p.nroots && p.second[j - p.nroots]) && p.nextra < 4 &&
-            rp3p_second_root(p.gd, lam, p.extra[p.nextra]))
+            rp3p_second_root(p.side, lam, p.extra[p.nextra]))
             p.second[p.nextra++] = 1;
         if (rp3p_rotation(&p, lam, r, mean)) rp3p_collect(&p, lam, r, mean, &s, rotation, centre);
     }
     if (scales != NULL) /* lambda for (x/z, y/z, -1) and a unit object scale -> input units */
         for (j = 0; j < s.count; ++j)
-            for (i = 0; i < 3; ++i) scales[j][i] = s.lam[j][i] * (p.scale * p.inv_z);
+            for (i = 0; i < 3; ++i) scales[j][p.perm[i]] = s.lam[j][i] * (p.scale * p.inv_z);
     return s.count;
 }
