@@ -27,45 +27,110 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
+import signal
 import sys
 from fractions import Fraction
-from pathlib import Path
 
 METHODS = ("groebner", "dixon", "sylvester", "grunert")
 _MAX_DIGITS = 100
-_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?\d+/[+-]?\d+")
+#: Largest points file read (bytes): three points of 100-digit rationals need a few KB.
+MAX_BYTES = 2**20
+#: JSON nesting accepted (the file needs 3: object, list of points, point).
+MAX_DEPTH = 20
+#: Default time limit of the elimination (seconds; ``--time-limit``).
+TIME_LIMIT = 60.0
+_DECIMAL = re.compile(r"([+-]?)(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?")
+_RATIO = re.compile(r"([+-]?\d+)/([+-]?\d+)")
 
 
 class InputError(ValueError):
     """A problem with the points file (reported on one line, exit 2)."""
 
 
+class _JsonInt(str):
+    """A JSON integer kept as its text (Python refuses int() of more than 4,300 digits)."""
+
+
+class _JsonFloat(str):
+    """A JSON float kept as its text (refused: the writer's binary rounding is not exact)."""
+
+
+def _too_large(where: str, value: str) -> InputError:
+    shown = value if len(value) <= 40 else f"{value[:20]}…{value[-8:]} ({len(value)} characters)"
+    return InputError(f"{where}: {shown!r} is too large (limit 10^{_MAX_DIGITS})")
+
+
+def _bounded(q: Fraction, where: str, text: str) -> Fraction:
+    if max(abs(q.numerator), q.denominator) > 10**_MAX_DIGITS:
+        raise _too_large(where, text)
+    return q
+
+
+def _integer(digits: str, where: str, text: str) -> int:
+    """int of a digit string whose value is within the limit (checked before conversion)."""
+    digits = digits.lstrip("0") or "0"
+    if len(digits) > _MAX_DIGITS + 1:
+        raise _too_large(where, text)
+    return int(digits)
+
+
+def _decimal(text: str, where: str) -> Fraction | None:
+    """The exact value of a decimal ("37.75", "1e-3", "-.5"), or None if ``text`` is none."""
+    m = _DECIMAL.fullmatch(text)
+    if m is None or not (m.group(2) or m.group(3)):
+        return None
+    sign, whole, frac, exp = m.group(1), m.group(2), (m.group(3) or "").rstrip("0"), m.group(4)
+    if exp is not None:
+        exp_digits = exp.lstrip("+-").lstrip("0") or "0"
+        if len(exp_digits) > 6:  # (a million-digit power of ten is never within the limit)
+            raise _too_large(where, text)
+        shift = int(exp)
+    else:
+        shift = 0
+    mantissa = (whole + frac).lstrip("0")
+    shift -= len(frac)
+    significant = mantissa.rstrip("0")
+    shift += len(mantissa) - len(significant)
+    mantissa = significant or "0"
+    # value = mantissa · 10^shift; beyond these bounds it is outside 10^±limit after reduction
+    if len(mantissa) > 2 * _MAX_DIGITS + 2 or abs(shift) > 2 * _MAX_DIGITS + len(mantissa) + 2:
+        if mantissa != "0":
+            raise _too_large(where, text)
+        shift = 0
+    q = Fraction(int(mantissa)) * Fraction(10) ** shift
+    return _bounded(-q if sign == "-" else q, where, text)
+
+
 def _number(value: object, where: str) -> Fraction:
     if isinstance(value, bool):
         raise InputError(f"{where}: expected a number, got {json.dumps(value)}")
-    if isinstance(value, int):
-        if abs(value) > 10**_MAX_DIGITS:
-            raise InputError(f"{where}: {value} is too large (limit 10^{_MAX_DIGITS})")
-        return Fraction(value)
-    if isinstance(value, float):
+    if isinstance(value, _JsonFloat):
+        text = value[:40]
         raise InputError(
-            f'{where}: JSON float {value!r} is not exact; write it as a string, e.g. "{value!r}"'
+            f'{where}: JSON float {text} is not exact; write it as a string, e.g. "{text}"'
         )
-    if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+    if isinstance(value, _JsonInt | int):
+        text = str(value)
+        q = Fraction(-1 if text.startswith("-") else 1) * _integer(text.lstrip("-"), where, text)
+        return _bounded(q, where, text)
+    if isinstance(value, str):
         text = value.strip()
-        _, _, exponent = text.lower().partition("e")
-        if exponent and abs(int(exponent)) > _MAX_DIGITS:
-            raise InputError(f"{where}: {value!r} is too large (limit 10^{_MAX_DIGITS})")
-        try:
-            q = Fraction(text)
-        except ZeroDivisionError:
-            raise InputError(f"{where}: zero denominator in {value!r}") from None
-        if max(abs(q.numerator), q.denominator) > 10**_MAX_DIGITS:
-            raise InputError(f"{where}: {value!r} is too large (limit 10^{_MAX_DIGITS})")
-        return q
+        m = _RATIO.fullmatch(text)
+        if m:
+            p = _integer(m.group(1).lstrip("+-"), where, text)
+            q = _integer(m.group(2).lstrip("+-"), where, text)
+            if q == 0:
+                raise InputError(f"{where}: zero denominator in {value!r}")
+            sign = (-1) ** ((m.group(1)[0] == "-") + (m.group(2)[0] == "-"))
+            return _bounded(Fraction(sign * p, q), where, text)
+        q = _decimal(text, where)
+        if q is not None:
+            return q
+    shown = json.dumps(value)
     raise InputError(
-        f"{where}: expected a number (integer, decimal or p/q string), got {json.dumps(value)}"
+        f"{where}: expected a number (integer, decimal or p/q string), got {shown[:60]}"
     )
 
 
@@ -81,16 +146,54 @@ def _rows(data: dict, key: str, width: int) -> tuple[tuple[Fraction, ...], ...]:
     return tuple(out)
 
 
+def _depth_ok(text: str) -> bool:
+    """Whether the JSON ``text`` nests at most :data:`MAX_DEPTH` deep (brackets outside
+    strings counted; the parser itself recurses and would overflow at 10⁵)."""
+    depth, in_string, escaped = 0, False, False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
+
+
+def _read_text(path: str) -> str:
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.__class__.__name__}: {err})") from None
+    if len(raw) > MAX_BYTES:
+        raise InputError(f"{path}: larger than the input limit of {MAX_BYTES} bytes")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InputError(f"{path}: not UTF-8 text (byte {err.start})") from None
+
+
 def read_points(path: str):
     """(image, objects, camera_constant) as Fractions, validated; InputError otherwise."""
+    text = _read_text(path)
+    if not _depth_ok(text):
+        raise InputError(f"{path}: JSON nested deeper than {MAX_DEPTH} levels")
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read ({err.__class__.__name__}: {err})") from None
-    try:
-        data = json.loads(text)
+        data = json.loads(text, parse_int=_JsonInt, parse_float=_JsonFloat)
     except json.JSONDecodeError as err:
         raise InputError(f"{path}: not valid JSON ({err})") from None
+    except RecursionError:  # (not reached after _depth_ok; kept as a guard)
+        raise InputError(f"{path}: JSON nested too deeply") from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a JSON object")
     keys = {"image", "object", "camera_constant"}
@@ -120,6 +223,47 @@ def _fmt(q) -> str:
     return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
 
 
+class _TimeLimit(BaseException):  # (not an Exception: no library handler swallows it)
+    """The elimination ran past ``--time-limit``."""
+
+
+def _alarm(signum, frame):
+    raise _TimeLimit
+
+
+def _time_limit(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be finite and positive, got {text!r}")
+    return value
+
+
+def _eliminate(method: str, values, seconds: float):
+    """The instance eliminant, ended by SIGALRM after ``seconds`` (where the platform has
+    it, in the main thread; elsewhere unbounded)."""
+    from derivations.elimination import eliminant
+
+    armed = hasattr(signal, "setitimer") and _in_main_thread()
+    if armed:
+        previous = signal.signal(signal.SIGALRM, _alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        return eliminant.instance_eliminant(method, values)
+    finally:
+        if armed:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+
+
+def _in_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m derivations eliminate",
@@ -127,6 +271,13 @@ def main(argv: list[str]) -> int:
     )
     parser.add_argument("--method", choices=METHODS, required=True)
     parser.add_argument("--points", required=True, help="JSON file (see module docstring)")
+    parser.add_argument(
+        "--time-limit",
+        type=_time_limit,
+        default=TIME_LIMIT,
+        metavar="SECONDS",
+        help=f"stop with an error after this long (default {TIME_LIMIT:g})",
+    )
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse prints its own one-line usage error
@@ -136,18 +287,32 @@ def main(argv: list[str]) -> int:
     except InputError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    from derivations.elimination import eliminant, systems
+    from derivations.elimination import systems
 
     values = systems.instance_values(image, objects, z)
     try:
-        coeffs = eliminant.instance_eliminant(args.method, values)
+        coeffs = _eliminate(args.method, values, args.time_limit)
+    except _TimeLimit:
+        print(
+            f"error: {args.points}: --method {args.method} found no eliminant within "
+            f"{args.time_limit:g} s (--time-limit)",
+            file=sys.stderr,
+        )
+        return 2
     except (ValueError, RuntimeError) as err:  # degenerate data: no eliminant of eq. 12
         print(f"error: {args.points}: no eliminant ({err})".replace("\n", " "), file=sys.stderr)
         return 2
-    out = {
-        "variable": "lambda1",
-        "degree": len(coeffs) - 1,
-        "coefficients": [_fmt(c) for c in coeffs],
-    }
+    limit = getattr(sys, "get_int_max_str_digits", lambda: 0)()
+    if limit:  # exact coefficients may have more digits than Python prints by default
+        sys.set_int_max_str_digits(0)
+    try:
+        out = {
+            "variable": "lambda1",
+            "degree": len(coeffs) - 1,
+            "coefficients": [_fmt(c) for c in coeffs],
+        }
+    finally:
+        if limit:
+            sys.set_int_max_str_digits(limit)
     print(json.dumps(out))
     return 0

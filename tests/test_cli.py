@@ -148,7 +148,7 @@ def test_json_schema(tmp_path: Path) -> None:
         assert doc["ids"] == [f"Q{i + 1}" for i in range(n)]
         keys = {"centre", "opk_degrees", "cayley", "rotation", "scales", "condition"}
         if n > 3:
-            keys |= {"residuals", "sigma0", "iterations", "converged"}
+            keys |= {"residuals", "sigma0", "standard_deviations", "iterations", "converged"}
         for s in doc["solutions"]:
             assert set(s) == keys
             assert len(s["centre"]) == 3 and len(s["opk_degrees"]) == 3 and len(s["cayley"]) == 3
@@ -237,7 +237,6 @@ GOOD = _lines(3).splitlines()
             "duplicate point id 'Q1' (first on line 1)",
         ),
         ("\n".join(["# hi", GOOD[0], GOOD[1], ""]), 3, "after 2 point(s); at least 3"),
-        ("", 0, "after 0 point(s)"),
         ("# camera_constant: -1\n" + _lines(3), 1, "camera_constant must be positive"),
         ("# camera_constant: 0\n" + _lines(3), 1, "camera_constant must be positive"),
         ("# camera_constant: nan\n" + _lines(3), 1, "camera_constant is not finite"),
@@ -287,7 +286,7 @@ def test_unreadable_file(tmp_path: Path) -> None:
     binary = tmp_path / "binary.txt"
     binary.write_bytes(b"\xff\xfe\x00 garbage")
     code, _, err = run(["solve", str(binary), "--camera-constant", "1"])
-    assert code == 2 and "cannot read" in err
+    assert code == 2 and err == f"error: {binary}:1: not UTF-8 text (byte 0xff at column 1)\n"
 
 
 def test_usage_errors_exit_2(capsys) -> None:
@@ -295,7 +294,11 @@ def test_usage_errors_exit_2(capsys) -> None:
     assert cli.main(["solve"]) == 2
     assert cli.main(["solve", "f", "--camera-constant", "abc"]) == 2
     assert cli.main(["frobnicate"]) == 2
-    assert "usage" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "usage" in err
+    # one line per failure, each "error: ..."
+    assert all(line.startswith("error: ") for line in err.splitlines())
+    assert len(err.splitlines()) == 4
 
 
 @pytest.mark.parametrize("n", [3, 5])
@@ -400,8 +403,9 @@ def test_any_text_gives_a_status_never_a_traceback(lines: list[str]) -> None:
         json.loads(out)  # valid JSON, no NaN
 
 
-def test_json_scale_factors_beyond_the_float_range_are_null(tmp_path: Path) -> None:
-    # objects 1e300 away seen with z = 1e-10: λ = distance / |v| overflows, the pose does not
+def test_scale_factors_beyond_the_float_range_are_refused(tmp_path: Path) -> None:
+    # objects 1e300 away seen with z = 1e-10: λ = distance / |v| would overflow float64, so
+    # the input is refused (the spread rule) instead of printing λ = inf
     rows = "\n".join(
         f"P{k} {x!r} {y!r} {X!r} {Y!r} {Z!r}"
         for k, ((x, y), (X, Y, Z)) in enumerate(
@@ -410,8 +414,9 @@ def test_json_scale_factors_beyond_the_float_range_are_null(tmp_path: Path) -> N
                 strict=True)
         )
     )  # fmt: skip
-    code, out, err = run(["solve", write(tmp_path, rows), "--camera-constant", "1e-10", "--json"])
-    assert code == 0, err
-    sols = json.loads(out)["solutions"]
-    assert sols and all(s["scales"] == [None, None, None] for s in sols)
-    assert all(np.all(np.isfinite(s["centre"])) for s in sols)
+    path = write(tmp_path, rows)
+    for extra in ([], ["--json"]):
+        code, out, err = run(["solve", path, "--camera-constant", "1e-10", *extra])
+        assert code == 2 and out == ""
+        assert err.startswith(f"error: {path}: cannot solve: camera_constant: ")
+        assert len(err.splitlines()) == 1

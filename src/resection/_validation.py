@@ -1,31 +1,104 @@
-"""Input checks shared by the solvers: a bad argument is a ``ValueError`` naming it."""
+"""Input checks shared by the solvers: a bad argument is a ``ValueError`` naming it.
+
+Three kinds of check live here, so that every entry point applies the same rule:
+
+* argument types — real numbers only (no booleans, strings, ``None``, complex numbers or
+  masked arrays; Python ints and fractions beyond the float64 range are refused, not turned
+  into an ``OverflowError``), integers with caps (threads, RANSAC draws);
+* the **spread rule** (:func:`spread_check`): a problem is accepted only when the pose it
+  describes — projection centre and scale factors — fits in float64 (bounds from the law of
+  sines, before solving); ``p3p`` and ``resect`` refuse other input with a ``ValueError``,
+  ``p3p_batch`` gives such a problem no valid solution (as it does a degenerate one);
+* the final guard (:func:`finite_solutions`): no solution with a non-finite number is ever
+  marked valid.
+"""
 
 from __future__ import annotations
+
+import dataclasses
+import functools
+import inspect
+import math
+import numbers
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
+#: Largest ``threads`` of :func:`resection.p3p_batch` (each part is one OS thread).
+MAX_THREADS = 256
+#: Largest ``ransac_iterations`` of :func:`resection.resect`.
+MAX_RANSAC_ITERATIONS = 1_000_000
+#: Largest number of (candidate pose, point) reprojection errors that RANSAC scores at once
+#: (four poses per draw, 8 bytes each: 2 GiB); ``ransac_iterations`` × n above a quarter of it
+#: is refused instead of exhausting memory.
+MAX_RANSAC_ERRORS = 2**28
+#: Upper bound of every coordinate of a returned centre and of every scale factor: half the
+#: largest float64, so that sums and differences of two such numbers stay finite.
+HUGE = 2.0**1023
+#: Lower bound of the extent of the object points and of the smallest scale factor: the
+#: smallest normal float64 (below it precision is lost and reciprocals overflow).
+TINY = 2.0**-1022
+#: Image vectors (x − x0, y − y0)/z beyond this are refused: eq. 12 squares them (a ray
+#: within 2⁻⁵⁰⁰ ≈ 3e-151 rad of the image plane).
+MAX_TANGENT = 2.0**500
+#: Smallest ratio λ_min/λ_max that a solution can have (the solvers drop smaller ones:
+#: ``MIN_SCALE_RATIO`` = 1e-7 > 2⁻²⁴), for the lower bound of the scale factors.
+_RATIO = 2.0**-24
+
+
+# ----------------------------------------------------------------------------- types
+
+
+def _kind_error(value: object, name: str) -> ValueError | None:
+    """Why ``value`` (an array or an element) is not real data, or None."""
+    if isinstance(value, np.ma.MaskedArray):
+        return ValueError(f"{name}: masked arrays are not accepted (fill or compress them first)")
+    if value is None:
+        return ValueError(f"{name}: expected real numbers, got None")
+    if isinstance(value, bool | np.bool_):
+        return ValueError(f"{name}: expected real numbers, got a boolean ({value!r})")
+    if isinstance(value, str | bytes):
+        return ValueError(f"{name}: expected real numbers, got a string ({value!r:.40})")
+    if isinstance(value, complex | np.complexfloating):
+        return ValueError(f"{name}: expected real numbers, got a complex number ({value!r})")
+    return None
+
 
 def real_array(value: ArrayLike, name: str) -> Array:
-    """``value`` as a float array; ``ValueError`` naming ``name`` if it is not real."""
+    """``value`` as a float64 array; ``ValueError`` naming ``name`` if it is not real data.
+
+    Refused: booleans, strings, ``None``, complex values, masked arrays (their mask would be
+    dropped), objects that are not numbers, and numbers that overflow float64 (``10**400``,
+    huge ``Fraction``s: an ``OverflowError`` in a plain conversion).
+    """
     if type(value) is np.ndarray and value.dtype == np.float64:
         return value  # (the common case, without the generic checks' overhead)
+    err = _kind_error(value, name)
+    if err is not None:
+        raise err
     try:
-        if np.iscomplexobj(value):  # a cast would drop the imaginary part (ComplexWarning)
-            raise ValueError("complex values")
-        return np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError) as exc:  # ragged sequences, odd objects
+        raise ValueError(f"{name}: not a real array ({exc})") from None
+    kind = raw.dtype.kind
+    if kind == "O":
+        for item in raw.flat:
+            err = _kind_error(item, name)
+            if err is not None:
+                raise err
+            if not isinstance(item, numbers.Real | np.number):
+                raise ValueError(f"{name}: expected real numbers, got {type(item).__name__}")
+    elif kind not in "iuf":
+        what = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex values"}
+        raise ValueError(f"{name}: expected real numbers, got {what.get(kind, raw.dtype)}")
+    try:
+        return np.asarray(raw, dtype=float)
+    except OverflowError:
+        raise ValueError(f"{name}: a value is beyond the float64 range") from None
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: not a real array ({exc})") from None
-
-
-def positive_int(value: object, name: str) -> int:
-    """``value`` as an int ≥ 1; ``ValueError`` naming ``name`` otherwise (bools, floats, None
-    and strings included)."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise ValueError(f"{name}: must be a positive integer, not {value!r}")
-    return int(value)
 
 
 def finite_array(
@@ -41,3 +114,269 @@ def finite_array(
     if not np.isfinite(arr).all():
         raise ValueError(f"{name}: contains non-finite values")
     return arr
+
+
+def positive_int(value: object, name: str, cap: int | None = None) -> int:
+    """``value`` as an int ≥ 1 (and ≤ ``cap``); ``ValueError`` naming ``name`` otherwise
+    (bools, floats, None and strings included)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name}: must be a positive integer, not {value!r:.40}")
+    if cap is not None and value > cap:
+        raise ValueError(f"{name}: at most {cap}, not {value}")
+    return int(value)
+
+
+def threads(value: object) -> int:
+    """``threads`` of :func:`resection.p3p_batch`: 1 ≤ threads ≤ :data:`MAX_THREADS`."""
+    return positive_int(value, "threads", MAX_THREADS)
+
+
+def ransac_draws(value: object, n: int) -> int:
+    """``ransac_iterations`` of :func:`resection.resect` for n points, within the caps
+    :data:`MAX_RANSAC_ITERATIONS` and :data:`MAX_RANSAC_ERRORS` (memory of the scoring)."""
+    draws = positive_int(value, "ransac_iterations", MAX_RANSAC_ITERATIONS)
+    if 4 * draws * n > MAX_RANSAC_ERRORS:
+        raise ValueError(
+            f"ransac_iterations: {draws} draws over {n} points score {4 * draws * n:.3g} "
+            f"reprojection errors at once, above the cap of {MAX_RANSAC_ERRORS} (memory): "
+            f"at most {MAX_RANSAC_ERRORS // (4 * n)} for {n} points"
+        )
+    return draws
+
+
+def flag(value: object, name: str) -> bool:
+    """A switch: ``True`` or ``False`` only (``"no"`` is truthy in Python; it is refused)."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name}: must be True or False, not {value!r:.40}")
+    return bool(value)
+
+
+def positive_number(value: object, name: str) -> float:
+    """A finite real number > 0 (bools, strings, None and overflowing ints refused)."""
+    v = finite_array(value, name, ())
+    if not v > 0:
+        raise ValueError(f"{name}: must be finite and positive, not {float(v)!r}")
+    return float(v)
+
+
+# ---------------------------------------------------------------------- the spread rule
+
+
+def _log2(x: Array) -> Array:
+    with np.errstate(divide="ignore"):
+        return np.log2(x)
+
+
+def _norm(v: Array) -> Array:
+    """Euclidean norm over the last axis, pre-scaled by the largest component (no overflow
+    or underflow of the squares); inf where a component is not finite."""
+    big = np.abs(v).max(axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(big > 0, v / np.where(big > 0, big, 1.0), 0.0)
+    return big[..., 0] * np.sqrt((unit * unit).sum(axis=-1))
+
+
+def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array, str, str]]:
+    """The spread rule on reduced image (N, n, 2), objects (N, n, 3), z (N,): a list of
+    (failed (N,) bool, argument, reason) — see :func:`spread_check`."""
+    with np.errstate(all="ignore"):
+        t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
+        ray = np.concatenate([t, -np.ones((*t.shape[:-1], 1))], axis=-1)
+        ray_len = _norm(ray)  # |v_i| / z ≥ 1
+        unit = ray / ray_len[..., None]
+        n = image.shape[1]
+        # the rays of the image's extreme points (all points when there are three): any other
+        # point gives an upper bound of the distance, the farthest rays the best
+        ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
+        pick = np.unique(np.concatenate(ends)) if n > 3 else np.arange(n)
+        dist = np.full(image.shape[:2], np.inf)  # bound of |X_i − X0|, law of sines
+        dmax = np.zeros(image.shape[0])  # largest object distance d_ij seen
+        for j in pick:
+            d = _norm(objects - objects[:, j : j + 1])  # d_ij (N, n)
+            sine = _norm(np.cross(unit, unit[:, j : j + 1]))
+            # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
+            bound = np.where(d > 0, d / sine, np.inf)
+            bound[:, j] = np.inf
+            dist = np.fmin(dist, np.where(np.isnan(bound), np.inf, bound))
+            dmax = np.fmax(dmax, np.where(np.isfinite(d), d, np.inf).max(axis=1))
+        far = dist.max(axis=1)  # largest distance of an object point from the centre
+        size = np.abs(objects).max(axis=(1, 2))
+        centre = size + far  # bound of |X0| per coordinate
+        # λ_i = |X_i − X0| / |v_i|; the largest is at least d_max / (2 max|v|)
+        lam_hi = (_log2(dist) - _log2(z)[:, None] - _log2(ray_len)).max(axis=1)
+        lam_lo = _log2(dmax) - 1.0 - _log2(z) - _log2(ray_len.max(axis=1)) + math.log2(_RATIO)
+        # the solvers form λ as λ_normalised · (extent / z) (extent: the largest offset from
+        # the centroid, their unit of length): that factor must be finite as well
+        centroid = (objects * (1.0 / n)).sum(axis=1, keepdims=True)  # (no overflow at 1e308)
+        extent = np.abs(objects - centroid).max(axis=(1, 2))
+        unit_ratio = _log2(extent) - _log2(z)
+        tangent = np.abs(t).max(axis=(1, 2))
+        small_z = z < TINY
+    return [
+        (small_z, "camera_constant", f"below the smallest normal float64 ({TINY:.3g})"),
+        (
+            ~(tangent <= MAX_TANGENT),
+            "camera_constant",
+            f"|x − x0|/z or |y − y0|/z exceeds {MAX_TANGENT:.3g}: eq. 12 squares these, "
+            "which overflows (a ray within 3e-151 rad of the image plane)",
+        ),
+        (
+            ~(dmax >= TINY) | ~np.isfinite(dmax),
+            "object_points",
+            "the distances between the points are not within the float64 range "
+            f"[{TINY:.3g}, {np.finfo(float).max:.3g}]",
+        ),
+        (
+            ~(centre <= HUGE),
+            "object_points",
+            "the projection centre may lie beyond the float64 range (coordinates plus the "
+            f"distance the rays allow exceed {HUGE:.3g}): shift or rescale the coordinates",
+        ),
+        (
+            ~(lam_hi <= 1023.0),
+            "camera_constant",
+            "the scale factors λ = distance / |(x − x0, y − y0, −z)| may exceed "
+            f"{HUGE:.3g}: use object and image units closer to each other",
+        ),
+        (
+            ~(unit_ratio <= 1023.0),
+            "camera_constant",
+            "the extent of the object points divided by the camera constant (the solvers' "
+            f"unit of λ) exceeds {HUGE:.3g}: use object and image units closer to each other",
+        ),
+        (
+            ~(lam_lo >= -1022.0),
+            "camera_constant",
+            "the scale factors λ = distance / |(x − x0, y − y0, −z)| fall below "
+            f"{TINY:.3g}: use object and image units closer to each other",
+        ),
+    ]
+
+
+def spread_ok(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
+    """Per problem of a batch (reduced image (N, n, 2), objects (N, n, 3), z (N,)): whether
+    the spread rule of :func:`spread_check` holds."""
+    ok = np.ones(image.shape[0], dtype=bool)
+    for failed, _, _ in _spread_reasons(image, objects, z):
+        ok &= ~failed
+    return ok
+
+
+def spread_check(image: Array, objects: Array, z: float) -> None:
+    """The spread rule for one problem (reduced image (n, 2), objects (n, 3), z): the pose
+    the data describe must fit in float64, else ``ValueError`` naming the argument.
+
+    With v_i = (x_i − x0, y_i − y0, −z), θ_ij the angle between rays i and j and d_ij the
+    object distance of points i and j, the law of sines in the triangle (X0, X_i, X_j) bounds
+    the distance of point i from the centre by D_i = min_j d_ij / sin θ_ij (j over all
+    points for three, the image's extreme points for more). Accepted when: z ≥ 2⁻¹⁰²²;
+    |x − x0|/z, |y − y0|/z ≤ 2⁵⁰⁰ (eq. 12 squares them); every d_ij finite and the largest
+    ≥ 2⁻¹⁰²²; max|X| + max D_i ≤ 2¹⁰²³ (the centre); D_i/|v_i| ≤ 2¹⁰²³ (the scale factors
+    λ_i) and the extent of the object points over z ≤ 2¹⁰²³ (the solvers' unit of λ); and
+    d_max/(2 max|v_i|) · 2⁻²⁴ ≥ 2⁻¹⁰²² (the smallest λ a solution can have).
+    """
+    reasons = _spread_reasons(image[None], objects[None], np.array([float(z)]))
+    for failed, name, why in reasons:
+        if failed[0]:
+            raise ValueError(f"{name}: {why}")
+
+
+# --------------------------------------------------------------------------- final guard
+
+
+def screened(batch, accepted: NDArray[np.bool_] | None = None):
+    """``batch`` (a :class:`resection.P3PBatch`) with the solutions of problems not
+    ``accepted`` (the spread rule, :func:`spread_ok`) and every solution holding a
+    non-finite number marked invalid — the last line of defence behind the spread rule —
+    valid solutions kept first in their row, in order, invalid slots zero."""
+    valid = batch.valid & (
+        np.isfinite(batch.rotation).all(axis=(-2, -1))
+        & np.isfinite(batch.centre).all(axis=-1)
+        & np.isfinite(batch.scales).all(axis=-1)
+    )
+    if accepted is not None:
+        valid &= accepted[:, None]
+    if np.array_equal(valid, batch.valid):
+        return batch
+    order = np.argsort(~valid, axis=1, kind="stable")  # valid first, their order kept
+    valid = np.take_along_axis(valid, order, axis=1)
+
+    def move(a: Array) -> Array:
+        idx = order.reshape(order.shape + (1,) * (a.ndim - 2))
+        out = np.take_along_axis(a, idx, axis=1)
+        out[~valid] = 0.0
+        return out
+
+    return dataclasses.replace(
+        batch,
+        rotation=move(batch.rotation),
+        centre=move(batch.centre),
+        scales=move(batch.scales),
+        valid=valid,
+    )
+
+
+# ------------------------------------------------------------------- image units of resect
+
+#: Camera constants within [2⁻¹⁰⁰, 2¹⁰⁰] are used as given; others are brought to about 1 by
+#: an exact power of two (see :func:`exact_image_units`).
+_UNIT_RANGE = 100
+
+
+def _result_finite(res) -> bool:
+    parts = [res.rotation, res.centre, np.asarray(res.scales, dtype=float)]
+    if res.sigma0 is not None:
+        parts.append(np.asarray(res.sigma0, dtype=float))
+    if res.covariance is not None:
+        parts.append(res.covariance)
+    if res.residuals is not None:
+        used = res.inliers if res.inliers is not None else slice(None)
+        parts.append(res.residuals[used])
+    return all(np.isfinite(p).all() for p in parts)
+
+
+def exact_image_units(func):
+    """``resect`` made independent of the image unit: a camera constant z outside
+    [2⁻¹⁰⁰, 2¹⁰⁰] and with it the image points, principal point and RANSAC ``threshold``
+    are multiplied by the power of two s that brings z to [1/2, 1) — exact, so the problem is
+    the same — and the result is mapped back (λ·s, residuals/s, σ0/s; rotation, centre and
+    covariance of (X0, ω, φ, κ) do not depend on the image unit). The least-squares
+    equations square image coordinates, so without it z = 1e300 would overflow and
+    z = 1e-300 underflow. The result is checked: no non-finite number is returned."""
+    signature = inspect.signature(func)
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        bound = signature.bind(*args, **kwargs)
+        bound.apply_defaults()
+        arg = bound.arguments
+        z = arg.get("camera_constant")
+        scale = 1.0
+        if isinstance(z, numbers.Real | np.ndarray | np.number) and not isinstance(z, bool):
+            zf = finite_array(z, "camera_constant", ())
+            if zf > 0:
+                _, exponent = math.frexp(float(zf))
+                if abs(exponent) > _UNIT_RANGE:
+                    scale = math.ldexp(1.0, -exponent)
+        if scale != 1.0:
+            arg["camera_constant"] = float(zf) * scale
+            arg["image_points"] = real_array(arg["image_points"], "image_points") * scale
+            arg["principal_point"] = real_array(arg["principal_point"], "principal_point") * scale
+            if arg.get("threshold") is not None:
+                arg["threshold"] = positive_number(arg["threshold"], "threshold") * scale
+        res = func(*bound.args, **bound.kwargs)
+        if scale != 1.0:
+            res = dataclasses.replace(
+                res,
+                scales=tuple(v * scale for v in res.scales),
+                residuals=None if res.residuals is None else res.residuals / scale,
+                sigma0=None if res.sigma0 is None else res.sigma0 / scale,
+            )
+        if not _result_finite(res):
+            raise ValueError(
+                "object_points: the least-squares solution is not representable in float64 "
+                "(a non-finite centre, scale factor, residual or covariance)"
+            )
+        return res
+
+    return wrapper

@@ -84,9 +84,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import compiled
+from resection import _validation, compiled
 from resection._generated import kernels as k
-from resection._validation import finite_array, positive_int, real_array
+from resection._validation import finite_array, real_array
 from resection.classical import collinearity
 from resection.pose import Pose
 from resection.quartic import quartic_roots
@@ -702,7 +702,7 @@ def resolve_backend(name: str = "auto") -> str:
 
 def _solve_with(name: str, image: Array, objects: Array, z: Array, threads: int = 1) -> P3PBatch:
     """Validated, reduced input solved by the backend ``name`` (see :func:`resolve_backend`)."""
-    threads = positive_int(threads, "threads")
+    threads = _validation.threads(threads)
     if resolve_backend(name) == "compiled":
         rotation, centre, valid, scales = compiled.solve_batch(
             image, objects, z, scales=True, threads=threads
@@ -741,7 +741,8 @@ def p3p_batch(
         raise ValueError("camera_constant: must be positive")
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
-    return _solve_with(backend, reduced, objects, z, threads)
+    res = _solve_with(backend, reduced, objects, z, threads)
+    return _validation.screened(res, _validation.spread_ok(reduced, objects, z))
 
 
 def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
@@ -828,7 +829,10 @@ def p3p(
     pp = finite_array(principal_point, "principal_point", (2,))
     _check_distinct(image - pp, "image_points", "image", float(z))
     _check_distinct(objects, "object_points", "object")
-    res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
+    _validation.spread_check(image - pp, objects, float(z))
+    res = _validation.screened(
+        _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
+    )
     # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
     # the caller's own array, which the caller may overwrite before asking)
     kept = objects.copy()

@@ -119,9 +119,14 @@ class Pose:
 
     @classmethod
     def from_opencv(cls, rvec: ArrayLike, tvec: ArrayLike) -> Pose:
-        """The pose of OpenCV's (rvec, tvec)."""
+        """The pose of OpenCV's (rvec, tvec); ``ValueError`` naming the argument for values
+        that are not three finite reals or an ``rvec`` whose length (the angle) overflows."""
         r, t = _vector3(rvec, "rvec"), _vector3(tvec, "tvec")
-        return cls(*from_camera_frame(rotations.rotation_vector_to_matrix(r), t))
+        try:
+            rc = rotations.rotation_vector_to_matrix(r)
+        except ValueError as exc:
+            raise ValueError(f"rvec: {exc}".replace("rvec: vector: ", "rvec: ")) from None
+        return cls(*from_camera_frame(rc, t))
 
     def to_poselib(self) -> tuple[Array, Array]:
         """(q, t) of PoseLib's ``CameraPose``: q = (w, x, y, z) of R_c, x_cam = R_c X + t."""

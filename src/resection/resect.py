@@ -46,8 +46,8 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import rotations
-from resection._validation import positive_int
+from resection import _validation, rotations
+from resection._validation import positive_int, positive_number
 from resection.classical import (
     Resection,
     collinearity,
@@ -198,16 +198,7 @@ def refine(
 # --------------------------------------------------------------------------------- API
 
 
-def _check_positive(value: float, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number") from None
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name}: must be finite and positive")
-    return v
-
-
+@_validation.exact_image_units
 def resect(
     image_points: ArrayLike,
     object_points: ArrayLike,
@@ -238,7 +229,10 @@ def resect(
     triple yields a pose with every point in front of the camera.
     """
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
+    _validation.spread_check(image, objects, z)
     n = image.shape[0]
+    ransac = _validation.flag(ransac, "ransac")
+    refine_pose = _validation.flag(refine_pose, "refine_pose")
     max_iterations = positive_int(max_iterations, "max_iterations")
     try:
         rng = np.random.default_rng(seed)
@@ -248,8 +242,8 @@ def resect(
     if not ransac and threshold is not None:  # (silently ignoring it would hide a mistake)
         raise ValueError("threshold: only used with ransac=True")
     if ransac:
-        thr = THRESHOLD * z if threshold is None else _check_positive(threshold, "threshold")
-        draws = positive_int(ransac_iterations, "ransac_iterations")
+        thr = THRESHOLD * z if threshold is None else positive_number(threshold, "threshold")
+        draws = _validation.ransac_draws(ransac_iterations, n)
         triples = _random_triples(n, draws, rng)
         triples = triples[triple_scores(image, objects, z, triples) > 0]
         rots, cens = _candidates(image, objects, z, triples, backend)

@@ -97,6 +97,8 @@ Array = NDArray[np.float64]
 
 def _real_array(value: ArrayLike, name: str, tail: tuple[int, ...]) -> Array:
     """``value`` as a finite float64 array whose last dimensions are ``tail``."""
+    if isinstance(value, np.ma.MaskedArray):  # (np.asarray would drop the mask)
+        raise ValueError(f"{name}: masked arrays are not accepted (fill or compress them first)")
     try:
         arr = np.asarray(value)
     except (ValueError, TypeError) as exc:  # ragged nested sequences, odd objects
@@ -316,7 +318,11 @@ def rotation_vector_to_matrix(vector: ArrayLike) -> Array:
     """Rotation of a rotation vector θ·n ((..., 3); OpenCV's rvec): by |v| about v/|v|, the
     identity for v = 0."""
     v = _real_array(vector, "vector", (3,))
-    angle = np.linalg.norm(v, axis=-1)
+    big = np.abs(v).max(axis=-1) if v.size else np.zeros(v.shape[:-1])
+    with np.errstate(over="ignore", invalid="ignore"):  # (pre-scaled: no overflow of squares)
+        angle = big * np.linalg.norm(v / np.where(big > 0, big, 1.0)[..., None], axis=-1)
+    if not np.all(np.isfinite(angle)):
+        raise ValueError("vector: its length (the rotation angle) overflows float64")
     safe = np.where(angle > 0, angle, 1.0)[..., None]
     axis = np.where((angle > 0)[..., None], v / safe, [1.0, 0.0, 0.0])
     return axis_angle_to_matrix(axis, angle)
