@@ -54,15 +54,18 @@ _RATIO = 2.0**-24
 def _kind_error(value: object, name: str) -> ValueError | None:
     """Why ``value`` (an array or an element) is not real data, or None."""
     if isinstance(value, np.ma.MaskedArray):
-        return ValueError(f"{name}: masked arrays are not accepted (fill or compress them first)")
+        return ValueError(
+            f"{name}: not a real array (a masked array: its mask would be dropped; fill or "
+            "compress it first)"
+        )
     if value is None:
-        return ValueError(f"{name}: expected real numbers, got None")
+        return ValueError(f"{name}: not a real array (got None)")
     if isinstance(value, bool | np.bool_):
-        return ValueError(f"{name}: expected real numbers, got a boolean ({value!r})")
+        return ValueError(f"{name}: not a real array (got a boolean, {value!r})")
     if isinstance(value, str | bytes):
-        return ValueError(f"{name}: expected real numbers, got a string ({value!r:.40})")
+        return ValueError(f"{name}: not a real array (got a string, {value!r:.40})")
     if isinstance(value, complex | np.complexfloating):
-        return ValueError(f"{name}: expected real numbers, got a complex number ({value!r})")
+        return ValueError(f"{name}: not a real array (got a complex number, {value!r})")
     return None
 
 
@@ -89,14 +92,14 @@ def real_array(value: ArrayLike, name: str) -> Array:
             if err is not None:
                 raise err
             if not isinstance(item, numbers.Real | np.number):
-                raise ValueError(f"{name}: expected real numbers, got {type(item).__name__}")
+                raise ValueError(f"{name}: not a real array (got {type(item).__name__})")
     elif kind not in "iuf":
         what = {"b": "booleans", "U": "strings", "S": "strings", "c": "complex values"}
-        raise ValueError(f"{name}: expected real numbers, got {what.get(kind, raw.dtype)}")
+        raise ValueError(f"{name}: not a real array (got {what.get(kind, raw.dtype)})")
     try:
         return np.asarray(raw, dtype=float)
     except OverflowError:
-        raise ValueError(f"{name}: a value is beyond the float64 range") from None
+        raise ValueError(f"{name}: not a real array (a value beyond the float64 range)") from None
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: not a real array ({exc})") from None
 
@@ -153,8 +156,10 @@ def flag(value: object, name: str) -> bool:
 
 def positive_number(value: object, name: str) -> float:
     """A finite real number > 0 (bools, strings, None and overflowing ints refused)."""
-    v = finite_array(value, name, ())
-    if not v > 0:
+    v = real_array(value, name)
+    if v.shape != ():
+        raise ValueError(f"{name}: expected a number, got shape {v.shape}")
+    if not (np.isfinite(v) and v > 0):
         raise ValueError(f"{name}: must be finite and positive, not {float(v)!r}")
     return float(v)
 
