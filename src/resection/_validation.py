@@ -7,10 +7,14 @@ Three kinds of check live here, so that every entry point applies the same rule:
   into an ``OverflowError``), integers with caps (threads, RANSAC draws);
 * the **spread rule** (:func:`spread_check`): a problem is accepted only when the pose it
   describes — projection centre and scale factors — fits in float64 (bounds from the law of
-  sines, before solving); ``p3p`` and ``resect`` refuse other input with a ``ValueError``,
-  ``p3p_batch`` gives such a problem no valid solution (as it does a degenerate one);
-* the final guard (:func:`finite_solutions`): no solution with a non-finite number is ever
-  marked valid.
+  sines). ``resect`` checks it before solving; ``p3p`` and ``p3p_batch`` check it for the
+  problems whose solutions come near the float64 limits (:func:`near_limits`) or, in
+  ``p3p``, that have none (:func:`screened`: elsewhere it cannot fail in a way that
+  matters, and the check would cost more than the compiled solve). ``p3p`` and ``resect``
+  refuse a failing problem with a ``ValueError`` naming the argument, ``p3p_batch`` gives it
+  no valid solution (as it does a degenerate one);
+* the final guard (:func:`screened`, :func:`exact_image_units`): no returned solution holds a
+  non-finite number.
 """
 
 from __future__ import annotations
@@ -43,6 +47,9 @@ TINY = 2.0**-1022
 #: Image vectors (x − x0, y − y0)/z beyond this are refused: eq. 12 squares them (a ray
 #: within 2⁻⁵⁰⁰ ≈ 3e-151 rad of the image plane).
 MAX_TANGENT = 2.0**500
+#: Solutions with a centre coordinate or a scale factor beyond this are near the float64
+#: limits: their problem is checked against the spread rule.
+EDGE = 2.0**900
 #: Smallest ratio λ_min/λ_max that a solution can have (the solvers drop smaller ones:
 #: ``MIN_SCALE_RATIO`` = 1e-7 > 2⁻²⁴), for the lower bound of the scale factors.
 _RATIO = 2.0**-24
@@ -289,18 +296,65 @@ def spread_check(image: Array, objects: Array, z: float) -> None:
 # --------------------------------------------------------------------------- final guard
 
 
-def screened(batch, accepted: NDArray[np.bool_] | None = None):
-    """``batch`` (a :class:`resection.P3PBatch`) with the solutions of problems not
-    ``accepted`` (the spread rule, :func:`spread_ok`) and every solution holding a
-    non-finite number marked invalid — the last line of defence behind the spread rule —
-    valid solutions kept first in their row, in order, invalid slots zero."""
-    valid = batch.valid & (
-        np.isfinite(batch.rotation).all(axis=(-2, -1))
-        & np.isfinite(batch.centre).all(axis=-1)
-        & np.isfinite(batch.scales).all(axis=-1)
+def _inside(batch) -> NDArray[np.bool_]:
+    """Per solution slot (N, 4): every number finite, centre coordinates and scale factors
+    within ±EDGE."""
+    n = batch.valid.shape[0]
+    inside = np.abs(batch.centre).max(axis=-1) <= EDGE
+    inside &= np.abs(batch.scales).max(axis=-1) <= EDGE
+    # entries of a rotation are at most 1 in size: their sum is finite iff all of them are
+    inside &= np.isfinite(batch.rotation.reshape(n, -1, 9).sum(axis=-1))
+    return inside
+
+
+def _all_inside(batch) -> bool:
+    """Whether every solution of the batch is inside (see :func:`_inside`; invalid slots
+    hold zeros)."""
+    if batch.valid.size == 0:
+        return True
+    return bool(
+        np.abs(batch.centre).max() <= EDGE
+        and np.abs(batch.scales).max() <= EDGE
+        and np.isfinite(batch.rotation.sum())
     )
-    if accepted is not None:
-        valid &= accepted[:, None]
+
+
+def near_limits(batch) -> NDArray[np.bool_]:
+    """Per problem: whether a solution marked valid holds a non-finite number, a centre
+    coordinate or a scale factor beyond :data:`EDGE` — the problems whose spread rule is
+    checked (elsewhere every number is safely inside float64)."""
+    return (batch.valid & ~_inside(batch)).any(axis=1)
+
+
+def screened(batch, image: Array, objects: Array, z: Array, refuse: bool = False):
+    """``batch`` (a :class:`resection.P3PBatch` of reduced image (N, 3, 2), objects
+    (N, 3, 3), z (N,)) after the spread rule and the final guard.
+
+    The spread rule (:func:`spread_check`) is evaluated for the problems near the float64
+    limits (:func:`near_limits`) — and, with ``refuse`` (``p3p``), for a problem without any
+    solution, so that a pose lost to the float range is reported as such: with ``refuse``
+    a failure raises its ``ValueError``, else the problem has no valid solution. Then every
+    solution holding a non-finite number is marked invalid (the last line of defence);
+    valid solutions stay first in their row, in order, invalid slots zero."""
+    if not refuse and _all_inside(batch):
+        return batch  # (the common case: whole-array reductions only, no per-slot work)
+    check = near_limits(batch)
+    if refuse:
+        check |= ~batch.valid.any(axis=1)
+    if not check.any():
+        return batch
+    rows = np.nonzero(check)[0]
+    if refuse:
+        for i in rows:
+            spread_check(image[i], objects[i], float(z[i]))
+    valid = batch.valid.copy()
+    sub = type(batch)(batch.rotation[rows], batch.centre[rows], batch.scales[rows], valid[rows])
+    finite = (
+        np.isfinite(sub.rotation).all(axis=(-2, -1))
+        & np.isfinite(sub.centre).all(axis=-1)
+        & np.isfinite(sub.scales).all(axis=-1)
+    )
+    valid[rows] &= finite & spread_ok(image[rows], objects[rows], z[rows])[:, None]
     if np.array_equal(valid, batch.valid):
         return batch
     order = np.argsort(~valid, axis=1, kind="stable")  # valid first, their order kept

@@ -742,7 +742,7 @@ def p3p_batch(
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
     res = _solve_with(backend, reduced, objects, z, threads)
-    return _validation.screened(res, _validation.spread_ok(reduced, objects, z))
+    return _validation.screened(res, reduced, objects, z)
 
 
 def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
@@ -829,10 +829,8 @@ def p3p(
     pp = finite_array(principal_point, "principal_point", (2,))
     _check_distinct(image - pp, "image_points", "image", float(z))
     _check_distinct(objects, "object_points", "object")
-    _validation.spread_check(image - pp, objects, float(z))
-    res = _validation.screened(
-        _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
-    )
+    res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
+    res = _validation.screened(res, (image - pp)[None], objects[None], z.reshape(1), refuse=True)
     # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
     # the caller's own array, which the caller may overwrite before asking)
     kept = objects.copy()
