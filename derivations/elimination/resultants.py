@@ -53,9 +53,47 @@ def sylvester_eliminant(system: tuple[sp.Expr, ...], lams: tuple[sp.Symbol, ...]
     return Route("sylvester", raw, sp.factor(content), prim)
 
 
+class _PolyDixon(DixonResultant):
+    """sympy's Dixon resultant with the Dixon polynomial formed in polynomial arithmetic.
+
+    sympy forms δ = det A / ((x1 − α1)(x2 − α2)) as an expression and ``factor()``s it to
+    cancel the denominator: factoring a polynomial in five variables whose coefficients are
+    the instance's rationals is what took minutes on 20-digit data (its cost grows with the
+    coefficients' size, not with the degree). Here det A is expanded as a Poly and divided
+    exactly by the product; the polynomial, hence the Dixon matrix, is the same.
+    """
+
+    def get_dixon_polynomial(self) -> sp.Poly:
+        if self.m != self.n + 1:
+            raise ValueError("Dixon: needs one polynomial more than variables")
+        rows = [list(self.polynomials)]
+        temp = list(self.variables)
+        for idx in range(self.n):
+            temp[idx] = self.dummy_variables[idx]
+            substitution = dict(zip(self.variables, temp, strict=True))
+            rows.append([sp.sympify(f).subs(substitution) for f in self.polynomials])
+        symbols = set().union(*(sp.sympify(f).free_symbols for row in rows for f in row))
+        gens = [*sorted(symbols, key=str), *self.dummy_variables]
+        gens = list(dict.fromkeys(gens))  # (dummy variables once)
+        a = [[sp.Poly(f, *gens) for f in row] for row in rows]
+        det = (
+            a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+        )
+        product = sp.Poly(
+            sp.Mul(*[x - d for x, d in zip(self.variables, self.dummy_variables, strict=True)]),
+            *gens,
+        )
+        quotient, remainder = sp.div(det, product)
+        if not remainder.is_zero:
+            raise AssertionError("Dixon: det A is not divisible by the product of differences")
+        return sp.Poly(quotient.as_expr(), *self.dummy_variables)
+
+
 def dixon_matrix(system: tuple[sp.Expr, ...], lams: tuple[sp.Symbol, ...]) -> sp.Matrix:
     """The Dixon matrix eliminating λ2, λ3 (zero rows and columns removed)."""
-    dixon = DixonResultant(list(system), [lams[1], lams[2]])
+    dixon = _PolyDixon(list(system), [lams[1], lams[2]])
     m = dixon.get_dixon_matrix(dixon.get_dixon_polynomial())
     return dixon.delete_zero_rows_and_columns(m)
 
