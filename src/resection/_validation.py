@@ -431,10 +431,15 @@ def exact_image_units(func):
                 residuals=None if res.residuals is None else res.residuals / scale,
                 sigma0=None if res.sigma0 is None else res.sigma0 / scale,
             )
+        if not np.isfinite(np.asarray(res.scales, dtype=float)).all():
+            raise ValueError(
+                "camera_constant: the scale factors λ = distance / |(x − x0, y − y0, −z)| of "
+                f"the solution exceed {HUGE:.3g}: use object and image units closer to each other"
+            )
         if not _result_finite(res):
             raise ValueError(
                 "object_points: the least-squares solution is not representable in float64 "
-                "(a non-finite centre, scale factor, residual or covariance)"
+                "(a non-finite centre, residual or covariance)"
             )
         return res
 

@@ -376,9 +376,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def read_limited(stream: BinaryIO | TextIO, name: str, limit: int = MAX_INPUT_BYTES) -> bytes:
-    """All of ``stream`` (bytes; text streams encoded as UTF-8), at most ``limit`` bytes:
-    InputError beyond that (so ``/dev/zero`` or an endless pipe end promptly)."""
+def read_limited(stream: BinaryIO | TextIO, name: str, limit: int | None = None) -> bytes:
+    """All of ``stream`` (bytes; text streams encoded as UTF-8), at most ``limit`` bytes
+    (default :data:`MAX_INPUT_BYTES`): InputError beyond that (so ``/dev/zero`` or an endless
+    pipe end promptly)."""
+    limit = MAX_INPUT_BYTES if limit is None else limit
     chunks: list[bytes] = []
     total = 0
     while True:
