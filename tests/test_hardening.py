@@ -559,3 +559,49 @@ def test_dixon_matrix_is_sympys() -> None:
     want = ref.delete_zero_rows_and_columns(ref.get_dixon_matrix(ref.get_dixon_polynomial()))
     got = resultants.dixon_matrix(system, lams)
     assert got.shape == want.shape and sp.simplify(got - want) == sp.zeros(*want.shape)
+
+
+# ------------------------------------------------------------------ the silent limit made loud
+
+
+def _near_centre_problem(lam3: float):
+    c = np.array([1.0, 2.0, 10.0])
+    lam = np.array([5.0, 6.0, lam3])
+    return IMAGE, c + lam[:, None] * (np.column_stack([IMAGE, -np.ones(3)]) @ _R6.T), c
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_pose_with_a_point_at_the_centre_is_reported(backend) -> None:
+    # λ3/λmax = 1.7e-10 < MIN_SCALE_RATIO: the true pose (centre c) is dropped, with a warning
+    image, objects, c = _near_centre_problem(1e-9)
+    with pytest.warns(_validation.PointAtCentreWarning, match="point 3 within MIN_SCALE_RATIO"):
+        poses = resection.p3p(image, objects, 1.0, backend=backend)
+    assert all(np.linalg.norm(p.centre - c) > 1e-3 for p in poses)
+    # λ3/λmax = 1.7e-4: returned, and no warning
+    image, objects, c = _near_centre_problem(1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        poses = resection.p3p(image, objects, 1.0, backend=backend)
+    assert any(np.linalg.norm(p.centre - c) < 1e-9 for p in poses)
+
+
+def test_ordinary_problems_do_not_warn() -> None:
+    rng = np.random.default_rng(3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", _validation.PointAtCentreWarning)
+        for _ in range(300):
+            image = rng.uniform(-0.5, 0.5, (3, 2))
+            lam = rng.uniform(0.1, 10.0, 3)
+            objects = lam[:, None] * np.column_stack([image, -np.ones(3)])
+            resection.p3p(image, objects, 1.0)
+
+
+def test_cli_prints_the_warning(tmp_path: Path) -> None:
+    image, objects, _ = _near_centre_problem(1e-9)
+    path = _write(tmp_path, "\n".join(_rows(image=image, objects=objects)).encode())
+    code, out, err = run(["solve", path, "--camera-constant", "1"])
+    assert code == 0 and "1 solution(s)" in out
+    assert err == (
+        f"{path}: warning: object_points: a pose with point 3 within MIN_SCALE_RATIO = 1e-07 "
+        "of the projection centre exists (λ3/λ_max below it) and is not returned\n"
+    )

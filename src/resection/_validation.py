@@ -24,6 +24,7 @@ import functools
 import inspect
 import math
 import numbers
+import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -444,3 +445,49 @@ def exact_image_units(func):
         return res
 
     return wrapper
+
+
+# ------------------------------------------------------------ a point at the projection centre
+
+
+class PointAtCentreWarning(UserWarning):
+    """A pose with an object point (nearly) at the projection centre exists and is not
+    returned (its λ_min/λ_max is below ``MIN_SCALE_RATIO``)."""
+
+
+def _angle(a: Array, b: Array) -> float:
+    """The angle between vectors a and b (atan2 of |a × b| and a·b, pre-scaled)."""
+    a = a / np.abs(a).max()
+    b = b / np.abs(b).max()
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+
+
+def warn_point_at_centre(
+    image: Array, objects: Array, z: float, ratio: float, scales: Array
+) -> None:
+    """Warn (:class:`PointAtCentreWarning`) where the three-point problem (reduced image
+    (3, 2), objects (3, 3)) has a pose with a point within ``ratio`` of the projection centre.
+
+    Such a pose has X0 ≈ X_k; then the angle at X_k between the other two object points
+    equals the angle θ_ij between their rays (eq. 1 at X0 = X_k). Moving X0 by ε·D changes
+    that angle by at most about 2ε·D/r (r the shorter side at X_k), so the pose exists
+    within ``ratio`` when the two angles agree to that — unless a returned solution
+    (``scales`` (m, 3)) already has point k close to the centre (λ_k/λ_max ≤ 10⁴ ``ratio``),
+    which is then the pose found."""
+    rays = np.column_stack([image / z, -np.ones(3)])
+    size = np.linalg.norm(rays, axis=1)
+    for k in range(3):
+        i, j = (m for m in range(3) if m != k)
+        sides = objects[[i, j]] - objects[k]
+        r = np.linalg.norm(sides, axis=1)
+        if not r.min() > 0 or any(s[k] <= 1e4 * ratio * max(s) for s in scales):
+            continue
+        gap = abs(_angle(sides[0], sides[1]) - _angle(rays[i], rays[j]))
+        tol = 4.0 * ratio * (size.max() / size.min()) * (r.max() / r.min())
+        if gap <= tol:
+            warnings.warn(
+                f"object_points: a pose with point {k + 1} within MIN_SCALE_RATIO = {ratio:g} "
+                f"of the projection centre exists (λ{k + 1}/λ_max below it) and is not returned",
+                PointAtCentreWarning,
+                stacklevel=3,
+            )

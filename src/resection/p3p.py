@@ -831,6 +831,9 @@ def p3p(
     _check_distinct(objects, "object_points", "object")
     res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1))
     res = _validation.screened(res, (image - pp)[None], objects[None], z.reshape(1), refuse=True)
+    _validation.warn_point_at_centre(
+        image - pp, objects, z, MIN_SCALE_RATIO, res.scales[0, res.valid[0]]
+    )
     # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
     # the caller's own array, which the caller may overwrite before asking)
     kept = objects.copy()
