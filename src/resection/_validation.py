@@ -459,7 +459,7 @@ def _angle(a: Array, b: Array) -> float:
     """The angle between vectors a and b (atan2 of |a × b| and a·b, pre-scaled)."""
     a = a / np.abs(a).max()
     b = b / np.abs(b).max()
-    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+    return math.atan2(float(_norm(np.cross(a, b))), float(a @ b))
 
 
 def warn_point_at_centre(
@@ -475,16 +475,17 @@ def warn_point_at_centre(
     (``scales`` (m, 3)) already has point k close to the centre (λ_k/λ_max ≤ 10⁴ ``ratio``),
     which is then the pose found."""
     rays = np.column_stack([image / z, -np.ones(3)])
-    size = np.linalg.norm(rays, axis=1)
+    size = _norm(rays)
     for k in range(3):
         i, j = (m for m in range(3) if m != k)
         sides = objects[[i, j]] - objects[k]
-        r = np.linalg.norm(sides, axis=1)
+        r = _norm(sides)  # (pre-scaled: no overflow at 1e300)
         if not r.min() > 0 or any(s[k] <= 1e4 * ratio * max(s) for s in scales):
             continue
         gap = abs(_angle(sides[0], sides[1]) - _angle(rays[i], rays[j]))
-        tol = 4.0 * ratio * (size.max() / size.min()) * (r.max() / r.min())
-        if gap <= tol:
+        with np.errstate(all="ignore"):
+            tol = 4.0 * ratio * (size.max() / size.min()) * (r.max() / r.min())
+        if gap <= tol < 1e-2:  # (a larger tolerance: point k nearly on another, no test)
             warnings.warn(
                 f"object_points: a pose with point {k + 1} within MIN_SCALE_RATIO = {ratio:g} "
                 f"of the projection centre exists (λ{k + 1}/λ_max below it) and is not returned",
