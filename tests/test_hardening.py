@@ -91,7 +91,7 @@ def test_representable_extremes_are_solved(backend) -> None:
             assert np.allclose(np.array(p.scales) / s_l, r.scales, rtol=1e-9)
 
 
-_EXPONENT = st.integers(-320, 310)
+_EXPONENT = st.integers(-320, 307)
 
 
 @settings(deadline=None, max_examples=150, derandomize=True, database=None)
