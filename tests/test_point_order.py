@@ -67,7 +67,7 @@ def condition(lam: np.ndarray, image: np.ndarray, objects: np.ndarray, z: float)
 def resolution(lam: np.ndarray, image: np.ndarray, objects: np.ndarray, z: float) -> float:
     """The input's relative resolution: float64 spacing of the object coordinates over the
     shortest ray, and of the image tangents."""
-    r, centre = _pose(lam, image, objects, z)
+    _, centre = _pose(lam, image, objects, z)
     shortest = float(np.linalg.norm(objects - centre, axis=1).min())
     big = float(max(np.abs(objects).max(), np.abs(centre).max()))
     return 4 * EPS * (1.0 + big / shortest + float(np.abs(image / z).max()))

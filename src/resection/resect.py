@@ -61,9 +61,9 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import rotations
+from resection import _validation, rotations
 from resection._generated.classical import collinearity as _collinearity
-from resection._validation import positive_int
+from resection._validation import positive_int, positive_number
 from resection.camera import Camera, solver_input
 from resection.classical import (
     Resection,
@@ -405,6 +405,7 @@ def _mirror_check(
         )
 
 
+@_validation.exact_image_units
 def resect(
     image_points: ArrayLike,
     object_points: ArrayLike,
@@ -448,7 +449,10 @@ def resect(
         camera, image_points, camera_constant, principal_point
     )
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
+    _validation.spread_check(image, objects, z)
     n = image.shape[0]
+    ransac = _validation.flag(ransac, "ransac")
+    refine_pose = _validation.flag(refine_pose, "refine_pose")
     max_iterations = positive_int(max_iterations, "max_iterations")
     try:
         rng = np.random.default_rng(seed)
@@ -459,8 +463,8 @@ def resect(
         raise ValueError("threshold: only used with ransac=True")
     iterations, converged = 0, True
     if ransac:
-        thr = THRESHOLD * z if threshold is None else _check_positive(threshold, "threshold")
-        draws = positive_int(ransac_iterations, "ransac_iterations")
+        thr = THRESHOLD * z if threshold is None else positive_number(threshold, "threshold")
+        draws = _validation.ransac_draws(ransac_iterations, n)
         conf = _check_confidence(confidence)
         rotation, centre, inliers, _ = _ransac_search(
             image, objects, z, thr * thr, conf, draws, rng, backend, options

@@ -88,7 +88,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import compiled
+from resection import _validation, compiled
 from resection._generated import kernels as k
 from resection._generated.constants import (  # shared with the C driver
     ACCEPT_STEP_TOLERANCE,
@@ -104,7 +104,7 @@ from resection._generated.constants import (  # shared with the C driver
     STEP_TOLERANCE,
     TWIN,
 )
-from resection._validation import finite_array, positive_int, real_array
+from resection._validation import finite_array, real_array
 from resection.camera import Camera, solver_input
 from resection.options import DEFAULT, P3POptions, resolve
 from resection.pose import Pose
@@ -885,7 +885,7 @@ def _solve_with(
     name: str, image: Array, objects: Array, z: Array, options: P3POptions, threads: int = 1
 ) -> P3PBatch:
     """Validated, reduced input solved by the backend ``name`` (see :func:`resolve_backend`)."""
-    threads = positive_int(threads, "threads")
+    threads = _validation.threads(threads)
     if resolve_backend(name, options=options) == "compiled":
         rotation, centre, valid, scales = compiled.solve_batch(
             image, objects, z, scales=True, threads=threads
@@ -932,7 +932,8 @@ def p3p_batch(
         raise ValueError("camera_constant: must be positive")
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
-    return _solve_with(backend, reduced, objects, z, opts, threads)
+    res = _solve_with(backend, reduced, objects, z, opts, threads)
+    return _validation.screened(res, reduced, objects, z)
 
 
 def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
@@ -1003,6 +1004,10 @@ def p3p(
     _check_distinct(image - pp, "image_points", "image", float(z))
     _check_distinct(objects, "object_points", "object")
     res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1), opts)
+    res = _validation.screened(res, (image - pp)[None], objects[None], z.reshape(1), refuse=True)
+    _validation.warn_point_at_centre(
+        image - pp, objects, z, MIN_SCALE_RATIO, res.scales[0, res.valid[0]]
+    )
     # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
     # the caller's own array, which the caller may overwrite before asking)
     kept = objects.copy()
