@@ -30,6 +30,9 @@ ORTHOGONALITY_TOLERANCE = 1e-12
 BACKWARD_LIMIT = 1e-10
 #: Two solutions whose lambda differ by less than this (relative) are one.
 DUPLICATE_TOLERANCE = 1e-09
+#: Two solutions closer than this many units of rounding of eq. 12, amplified by |J^-1|, cannot
+#: be told apart in float64: they are one (the same-root test).
+RESOLUTION = 1000.0
 #: lambda_min / lambda_max below which a point counts as at the projection centre (not imaged).
 MIN_SCALE_RATIO = 1e-07
 #: Roots of the eliminant closer than this (relative) are a near-double root.

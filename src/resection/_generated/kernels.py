@@ -28,6 +28,9 @@ __all__ = [
     "scale_jacobian",
     "scale_residual",
     "scale_system",
+    "side_jacobian",
+    "side_newton_step",
+    "side_residual",
 ]
 
 #: 0-based index of the scale factor with the fallback of `fallback_scale`.
@@ -293,6 +296,135 @@ def scale_jacobian(g11, g22, g33, g12, g23, g31, d12, d23, d31, lam1, lam2, lam3
     j31 = _tmp1 - _tmp4 * g31
     j32 = 0.0
     j33 = -_tmp0 * g31 - _tmp5
+    return (
+        j11,
+        j12,
+        j13,
+        j21,
+        j22,
+        j23,
+        j31,
+        j32,
+        j33,
+    )
+
+
+def side_residual(
+    x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+):
+    """residual F of eq. 12 as |lambda_i v_i - lambda_j v_j|^2 - D_ij (eq. 11's form).
+
+    From eq. 12 in eq. 11's form (derivations.difference_form.residual).
+    Returns (f12, f23, f31); 44 ops after CSE.
+    """
+    _tmp0 = z * z
+    _tmp1 = lam1 - lam2
+    _tmp2 = -lam3
+    _tmp3 = _tmp2 + lam2
+    _tmp4 = _tmp2 + lam1
+    f12 = (
+        -D12
+        + _tmp0 * (_tmp1 * _tmp1)
+        + ((_tmp1 * x2 + dx12 * lam1) * (_tmp1 * x2 + dx12 * lam1))
+        + ((_tmp1 * y2 + dy12 * lam1) * (_tmp1 * y2 + dy12 * lam1))
+    )
+    f23 = (
+        -D23
+        + _tmp0 * (_tmp3 * _tmp3)
+        + ((_tmp3 * x3 + dx23 * lam2) * (_tmp3 * x3 + dx23 * lam2))
+        + ((_tmp3 * y3 + dy23 * lam2) * (_tmp3 * y3 + dy23 * lam2))
+    )
+    f31 = (
+        -D31
+        + _tmp0 * (_tmp4 * _tmp4)
+        + ((-_tmp4 * x1 + dx31 * lam3) * (-_tmp4 * x1 + dx31 * lam3))
+        + ((-_tmp4 * y1 + dy31 * lam3) * (-_tmp4 * y1 + dy31 * lam3))
+    )
+    return (
+        f12,
+        f23,
+        f31,
+    )
+
+
+def side_newton_step(
+    x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+):
+    """Newton step J^-1 F on eq. 12 in eq. 11's form, J = dF/dlambda.
+
+    From eq. 12 in eq. 11's form (derivations.difference_form) and its Jacobian (adjugate).
+    Returns (dlam1, dlam2, dlam3); 102 ops after CSE.
+    """
+    _tmp0 = z * z
+    _tmp1 = -lam3
+    _tmp2 = _tmp1 + lam1
+    _tmp3 = -_tmp2 * x1 + dx31 * lam3
+    _tmp4 = -_tmp2 * y1 + dy31 * lam3
+    _tmp5 = -D31 + _tmp0 * (_tmp2 * _tmp2) + (_tmp3 * _tmp3) + (_tmp4 * _tmp4)
+    _tmp6 = lam1 - lam2
+    _tmp7 = _tmp0 * _tmp6
+    _tmp8 = _tmp6 * x2 + dx12 * lam1
+    _tmp9 = _tmp6 * y2 + dy12 * lam1
+    _tmp10 = _tmp7 + _tmp8 * x2 + _tmp9 * y2
+    _tmp11 = _tmp1 + lam2
+    _tmp12 = _tmp0 * _tmp11
+    _tmp13 = _tmp11 * x3 + dx23 * lam2
+    _tmp14 = _tmp11 * y3 + dy23 * lam2
+    _tmp15 = _tmp12 + _tmp13 * x3 + _tmp14 * y3
+    _tmp16 = _tmp10 * _tmp15
+    _tmp17 = -_tmp0 * _tmp2
+    _tmp18 = _tmp17 + _tmp3 * x3 + _tmp4 * y3
+    _tmp19 = -D23 + _tmp0 * (_tmp11 * _tmp11) + (_tmp13 * _tmp13) + (_tmp14 * _tmp14)
+    _tmp20 = _tmp18 * _tmp19
+    _tmp21 = -D12 + _tmp0 * (_tmp6 * _tmp6) + (_tmp8 * _tmp8) + (_tmp9 * _tmp9)
+    _tmp22 = _tmp12 + _tmp13 * x2 + _tmp14 * y2
+    _tmp23 = _tmp18 * _tmp22
+    _tmp24 = _tmp7 + _tmp8 * x1 + _tmp9 * y1
+    _tmp25 = _tmp17 + _tmp3 * x1 + _tmp4 * y1
+    _tmp26 = (1.0 / 2.0) / (-_tmp16 * _tmp25 + _tmp23 * _tmp24)
+    _tmp27 = _tmp24 * _tmp5
+    _tmp28 = _tmp21 * _tmp25
+    dlam1 = _tmp26 * (_tmp10 * _tmp20 + _tmp16 * _tmp5 + _tmp21 * _tmp23)
+    dlam2 = _tmp26 * (_tmp15 * _tmp27 + _tmp15 * _tmp28 + _tmp20 * _tmp24)
+    dlam3 = _tmp26 * (_tmp10 * _tmp19 * _tmp25 + _tmp22 * _tmp27 + _tmp22 * _tmp28)
+    return (
+        dlam1,
+        dlam2,
+        dlam3,
+    )
+
+
+def side_jacobian(
+    x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+):
+    """J = dF/dlambda of eq. 12 in eq. 11's form, row-major (rows F12, F23, F31).
+
+    From eq. 12 in eq. 11's form (derivations.difference_form.jacobian).
+    Returns (j11, j12, j13, j21, j22, j23, j31, j32, j33); 67 ops after CSE.
+    """
+    _tmp0 = lam1 - lam2
+    _tmp1 = 2.0 * (z * z)
+    _tmp2 = _tmp0 * _tmp1
+    _tmp3 = 2.0 * _tmp0 * x2 + 2.0 * dx12 * lam1
+    _tmp4 = 2.0 * _tmp0 * y2 + 2.0 * dy12 * lam1
+    _tmp5 = -lam3
+    _tmp6 = _tmp5 + lam2
+    _tmp7 = _tmp1 * _tmp6
+    _tmp8 = 2.0 * _tmp6 * x3 + 2.0 * dx23 * lam2
+    _tmp9 = 2.0 * _tmp6 * y3 + 2.0 * dy23 * lam2
+    _tmp10 = -_tmp5 - lam1
+    _tmp11 = _tmp1 * _tmp10
+    _tmp12 = 2.0 * _tmp10 * x1 + 2.0 * dx31 * lam3
+    _tmp13 = 2.0 * _tmp10 * y1 + 2.0 * dy31 * lam3
+    j11 = _tmp2 + _tmp3 * x1 + _tmp4 * y1
+    j12 = -_tmp2 - _tmp3 * x2 - _tmp4 * y2
+    j13 = 0.0
+    j21 = 0.0
+    j22 = _tmp7 + _tmp8 * x2 + _tmp9 * y2
+    j23 = -_tmp7 - _tmp8 * x3 - _tmp9 * y3
+    j31 = -_tmp11 - _tmp12 * x1 - _tmp13 * y1
+    j32 = 0.0
+    j33 = _tmp11 + _tmp12 * x3 + _tmp13 * y3
     return (
         j11,
         j12,

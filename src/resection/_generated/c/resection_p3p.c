@@ -18,6 +18,7 @@
  */
 #include "resection_p3p.h"
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -47,6 +48,9 @@
 #define RP3P_BACKWARD_LIMIT 1e-10
 /* Two solutions whose lambda differ by less than this (relative) are one. */
 #define RP3P_DUPLICATE_TOLERANCE 1e-09
+/* Two solutions closer than this many units of rounding of eq. 12, amplified by |J^-1|,
+ * cannot be told apart in float64: they are one (the same-root test). */
+#define RP3P_RESOLUTION 1000.0
 /* lambda_min / lambda_max below which a point counts as at the projection centre (not
  * imaged). */
 #define RP3P_MIN_SCALE_RATIO 1e-07
@@ -230,51 +234,6 @@ static void back_substitution(const double in[RP3P_BACK_SUBSTITUTION_IN_SIZE], d
     out[2] = _tmp2*v;
 }
 
-/* residual F of eq. 12 (convergence and validity check). From eq. 12 (derivations.scale_factors.scale_factor_system); 29 ops after CSE.
- * in:  g11, g22, g33, g12, g23, g31, d12, d23, d31, lam1, lam2, lam3
- * out: f12, f23, f31 */
-#define RP3P_SCALE_RESIDUAL_IN_SIZE 12
-#define RP3P_SCALE_RESIDUAL_IN_g11 0
-#define RP3P_SCALE_RESIDUAL_IN_g22 1
-#define RP3P_SCALE_RESIDUAL_IN_g33 2
-#define RP3P_SCALE_RESIDUAL_IN_g12 3
-#define RP3P_SCALE_RESIDUAL_IN_g23 4
-#define RP3P_SCALE_RESIDUAL_IN_g31 5
-#define RP3P_SCALE_RESIDUAL_IN_d12 6
-#define RP3P_SCALE_RESIDUAL_IN_d23 7
-#define RP3P_SCALE_RESIDUAL_IN_d31 8
-#define RP3P_SCALE_RESIDUAL_IN_lam1 9
-#define RP3P_SCALE_RESIDUAL_IN_lam2 10
-#define RP3P_SCALE_RESIDUAL_IN_lam3 11
-#define RP3P_SCALE_RESIDUAL_IN_GD 0
-#define RP3P_SCALE_RESIDUAL_IN_LAM 9
-#define RP3P_SCALE_RESIDUAL_OUT_SIZE 3
-#define RP3P_SCALE_RESIDUAL_OUT_f12 0
-#define RP3P_SCALE_RESIDUAL_OUT_f23 1
-#define RP3P_SCALE_RESIDUAL_OUT_f31 2
-static void scale_residual(const double in[RP3P_SCALE_RESIDUAL_IN_SIZE], double out[RP3P_SCALE_RESIDUAL_OUT_SIZE])
-{
-    const double g11 = in[0];
-    const double g22 = in[1];
-    const double g33 = in[2];
-    const double g12 = in[3];
-    const double g23 = in[4];
-    const double g31 = in[5];
-    const double d12 = in[6];
-    const double d23 = in[7];
-    const double d31 = in[8];
-    const double lam1 = in[9];
-    const double lam2 = in[10];
-    const double lam3 = in[11];
-    const double _tmp0 = 2.0*lam2;
-    const double _tmp1 = -g11*(lam1*lam1);
-    const double _tmp2 = -g22*(lam2*lam2);
-    const double _tmp3 = -g33*(lam3*lam3);
-    out[0] = -_tmp0*g12*lam1 - _tmp1 - _tmp2 - d12;
-    out[1] = -_tmp0*g23*lam3 - _tmp2 - _tmp3 - d23;
-    out[2] = -_tmp1 - _tmp3 - d31 - 2.0*g31*lam1*lam3;
-}
-
 /* lambda2 = mid +- sqrt(rad2) from lambda1 by eq. 12 for the pair (1, 2). From eq. 12 (derivations.scale_factors.scale_factor_system), solved for lambda2; 12 ops after CSE.
  * in:  g11, g22, g33, g12, g23, g31, d12, d23, d31, lam1
  * out: mid, rad2 */
@@ -305,125 +264,232 @@ static void fallback_scale(const double in[RP3P_FALLBACK_SCALE_IN_SIZE], double 
     out[1] = (-_tmp0*g11*g22 + _tmp0*(g12*g12) + d12*g22)/(g22*g22);
 }
 
-/* Newton step J^-1 F on eq. 12, J = dF/dlambda. From eq. 12 and its Jacobian (sympy.Matrix.jacobian, adjugate); 73 ops after CSE.
- * in:  g11, g22, g33, g12, g23, g31, d12, d23, d31, lam1, lam2, lam3
- * out: dlam1, dlam2, dlam3 */
-#define RP3P_NEWTON_STEP_IN_SIZE 12
-#define RP3P_NEWTON_STEP_IN_g11 0
-#define RP3P_NEWTON_STEP_IN_g22 1
-#define RP3P_NEWTON_STEP_IN_g33 2
-#define RP3P_NEWTON_STEP_IN_g12 3
-#define RP3P_NEWTON_STEP_IN_g23 4
-#define RP3P_NEWTON_STEP_IN_g31 5
-#define RP3P_NEWTON_STEP_IN_d12 6
-#define RP3P_NEWTON_STEP_IN_d23 7
-#define RP3P_NEWTON_STEP_IN_d31 8
-#define RP3P_NEWTON_STEP_IN_lam1 9
-#define RP3P_NEWTON_STEP_IN_lam2 10
-#define RP3P_NEWTON_STEP_IN_lam3 11
-#define RP3P_NEWTON_STEP_IN_GD 0
-#define RP3P_NEWTON_STEP_IN_LAM 9
-#define RP3P_NEWTON_STEP_OUT_SIZE 3
-#define RP3P_NEWTON_STEP_OUT_dlam1 0
-#define RP3P_NEWTON_STEP_OUT_dlam2 1
-#define RP3P_NEWTON_STEP_OUT_dlam3 2
-static void newton_step(const double in[RP3P_NEWTON_STEP_IN_SIZE], double out[RP3P_NEWTON_STEP_OUT_SIZE])
+/* residual F of eq. 12 as |lambda_i v_i - lambda_j v_j|^2 - D_ij (eq. 11's form). From eq. 12 in eq. 11's form (derivations.difference_form.residual); 44 ops after CSE.
+ * in:  x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+ * out: f12, f23, f31 */
+#define RP3P_SIDE_RESIDUAL_IN_SIZE 19
+#define RP3P_SIDE_RESIDUAL_IN_x1 0
+#define RP3P_SIDE_RESIDUAL_IN_y1 1
+#define RP3P_SIDE_RESIDUAL_IN_x2 2
+#define RP3P_SIDE_RESIDUAL_IN_y2 3
+#define RP3P_SIDE_RESIDUAL_IN_x3 4
+#define RP3P_SIDE_RESIDUAL_IN_y3 5
+#define RP3P_SIDE_RESIDUAL_IN_z 6
+#define RP3P_SIDE_RESIDUAL_IN_dx12 7
+#define RP3P_SIDE_RESIDUAL_IN_dy12 8
+#define RP3P_SIDE_RESIDUAL_IN_dx23 9
+#define RP3P_SIDE_RESIDUAL_IN_dy23 10
+#define RP3P_SIDE_RESIDUAL_IN_dx31 11
+#define RP3P_SIDE_RESIDUAL_IN_dy31 12
+#define RP3P_SIDE_RESIDUAL_IN_D12 13
+#define RP3P_SIDE_RESIDUAL_IN_D23 14
+#define RP3P_SIDE_RESIDUAL_IN_D31 15
+#define RP3P_SIDE_RESIDUAL_IN_lam1 16
+#define RP3P_SIDE_RESIDUAL_IN_lam2 17
+#define RP3P_SIDE_RESIDUAL_IN_lam3 18
+#define RP3P_SIDE_RESIDUAL_IN_LAM 16
+#define RP3P_SIDE_RESIDUAL_IN_IMAGE 0
+#define RP3P_SIDE_RESIDUAL_IN_SIDE 7
+#define RP3P_SIDE_RESIDUAL_IN_DIST 13
+#define RP3P_SIDE_RESIDUAL_OUT_SIZE 3
+#define RP3P_SIDE_RESIDUAL_OUT_f12 0
+#define RP3P_SIDE_RESIDUAL_OUT_f23 1
+#define RP3P_SIDE_RESIDUAL_OUT_f31 2
+static void side_residual(const double in[RP3P_SIDE_RESIDUAL_IN_SIZE], double out[RP3P_SIDE_RESIDUAL_OUT_SIZE])
 {
-    const double g11 = in[0];
-    const double g22 = in[1];
-    const double g33 = in[2];
-    const double g12 = in[3];
-    const double g23 = in[4];
-    const double g31 = in[5];
-    const double d12 = in[6];
-    const double d23 = in[7];
-    const double d31 = in[8];
-    const double lam1 = in[9];
-    const double lam2 = in[10];
-    const double lam3 = in[11];
-    const double _tmp0 = g22*lam2;
-    const double _tmp1 = -_tmp0 + g12*lam1;
-    const double _tmp2 = g31*lam1;
-    const double _tmp3 = -g33*lam3;
-    const double _tmp4 = _tmp2 + _tmp3;
-    const double _tmp5 = g23*lam3;
-    const double _tmp6 = -g22*(lam2*lam2);
-    const double _tmp7 = -g33*(lam3*lam3);
-    const double _tmp8 = 2.0*_tmp5*lam2 + _tmp6 + _tmp7 + d23;
-    const double _tmp9 = _tmp4*_tmp8;
-    const double _tmp10 = g12*lam2;
-    const double _tmp11 = -g11*(lam1*lam1);
-    const double _tmp12 = 2.0*_tmp10*lam1 + _tmp11 + _tmp6 + d12;
-    const double _tmp13 = _tmp0 - _tmp5;
-    const double _tmp14 = _tmp13*_tmp4;
-    const double _tmp15 = _tmp11 + 2.0*_tmp2*lam3 + _tmp7 + d31;
-    const double _tmp16 = _tmp3 + g23*lam2;
-    const double _tmp17 = _tmp1*_tmp16;
-    const double _tmp18 = g11*lam1;
-    const double _tmp19 = -_tmp10 + _tmp18;
-    const double _tmp20 = _tmp18 - g31*lam3;
-    const double _tmp21 = (1.0/2.0)/(_tmp14*_tmp19 - _tmp17*_tmp20);
-    const double _tmp22 = _tmp12*_tmp20;
-    const double _tmp23 = _tmp15*_tmp19;
-    out[0] = -_tmp21*(_tmp1*_tmp9 + _tmp12*_tmp14 - _tmp15*_tmp17);
-    out[1] = -_tmp21*(_tmp16*_tmp22 - _tmp16*_tmp23 + _tmp19*_tmp9);
-    out[2] = -_tmp21*(_tmp1*_tmp20*_tmp8 + _tmp13*_tmp22 - _tmp13*_tmp23);
+    const double x1 = in[0];
+    const double y1 = in[1];
+    const double x2 = in[2];
+    const double y2 = in[3];
+    const double x3 = in[4];
+    const double y3 = in[5];
+    const double z = in[6];
+    const double dx12 = in[7];
+    const double dy12 = in[8];
+    const double dx23 = in[9];
+    const double dy23 = in[10];
+    const double dx31 = in[11];
+    const double dy31 = in[12];
+    const double D12 = in[13];
+    const double D23 = in[14];
+    const double D31 = in[15];
+    const double lam1 = in[16];
+    const double lam2 = in[17];
+    const double lam3 = in[18];
+    const double _tmp0 = (z*z);
+    const double _tmp1 = lam1 - lam2;
+    const double _tmp2 = -lam3;
+    const double _tmp3 = _tmp2 + lam2;
+    const double _tmp4 = _tmp2 + lam1;
+    out[0] = -D12 + _tmp0*(_tmp1*_tmp1) + ((_tmp1*x2 + dx12*lam1)*(_tmp1*x2 + dx12*lam1)) + ((_tmp1*y2 + dy12*lam1)*(_tmp1*y2 + dy12*lam1));
+    out[1] = -D23 + _tmp0*(_tmp3*_tmp3) + ((_tmp3*x3 + dx23*lam2)*(_tmp3*x3 + dx23*lam2)) + ((_tmp3*y3 + dy23*lam2)*(_tmp3*y3 + dy23*lam2));
+    out[2] = -D31 + _tmp0*(_tmp4*_tmp4) + ((-_tmp4*x1 + dx31*lam3)*(-_tmp4*x1 + dx31*lam3)) + ((-_tmp4*y1 + dy31*lam3)*(-_tmp4*y1 + dy31*lam3));
 }
 
-/* J = dF/dlambda of eq. 12, row-major (rows F12, F23, F31). From eq. 12 and its Jacobian (sympy.Matrix.jacobian); 25 ops after CSE.
- * in:  g11, g22, g33, g12, g23, g31, d12, d23, d31, lam1, lam2, lam3
- * out: j11, j12, j13, j21, j22, j23, j31, j32, j33 */
-#define RP3P_SCALE_JACOBIAN_IN_SIZE 12
-#define RP3P_SCALE_JACOBIAN_IN_g11 0
-#define RP3P_SCALE_JACOBIAN_IN_g22 1
-#define RP3P_SCALE_JACOBIAN_IN_g33 2
-#define RP3P_SCALE_JACOBIAN_IN_g12 3
-#define RP3P_SCALE_JACOBIAN_IN_g23 4
-#define RP3P_SCALE_JACOBIAN_IN_g31 5
-#define RP3P_SCALE_JACOBIAN_IN_d12 6
-#define RP3P_SCALE_JACOBIAN_IN_d23 7
-#define RP3P_SCALE_JACOBIAN_IN_d31 8
-#define RP3P_SCALE_JACOBIAN_IN_lam1 9
-#define RP3P_SCALE_JACOBIAN_IN_lam2 10
-#define RP3P_SCALE_JACOBIAN_IN_lam3 11
-#define RP3P_SCALE_JACOBIAN_IN_GD 0
-#define RP3P_SCALE_JACOBIAN_IN_LAM 9
-#define RP3P_SCALE_JACOBIAN_OUT_SIZE 9
-#define RP3P_SCALE_JACOBIAN_OUT_j11 0
-#define RP3P_SCALE_JACOBIAN_OUT_j12 1
-#define RP3P_SCALE_JACOBIAN_OUT_j13 2
-#define RP3P_SCALE_JACOBIAN_OUT_j21 3
-#define RP3P_SCALE_JACOBIAN_OUT_j22 4
-#define RP3P_SCALE_JACOBIAN_OUT_j23 5
-#define RP3P_SCALE_JACOBIAN_OUT_j31 6
-#define RP3P_SCALE_JACOBIAN_OUT_j32 7
-#define RP3P_SCALE_JACOBIAN_OUT_j33 8
-static void scale_jacobian(const double in[RP3P_SCALE_JACOBIAN_IN_SIZE], double out[RP3P_SCALE_JACOBIAN_OUT_SIZE])
+/* Newton step J^-1 F on eq. 12 in eq. 11's form, J = dF/dlambda. From eq. 12 in eq. 11's form (derivations.difference_form) and its Jacobian (adjugate); 102 ops after CSE.
+ * in:  x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+ * out: dlam1, dlam2, dlam3 */
+#define RP3P_SIDE_NEWTON_STEP_IN_SIZE 19
+#define RP3P_SIDE_NEWTON_STEP_IN_x1 0
+#define RP3P_SIDE_NEWTON_STEP_IN_y1 1
+#define RP3P_SIDE_NEWTON_STEP_IN_x2 2
+#define RP3P_SIDE_NEWTON_STEP_IN_y2 3
+#define RP3P_SIDE_NEWTON_STEP_IN_x3 4
+#define RP3P_SIDE_NEWTON_STEP_IN_y3 5
+#define RP3P_SIDE_NEWTON_STEP_IN_z 6
+#define RP3P_SIDE_NEWTON_STEP_IN_dx12 7
+#define RP3P_SIDE_NEWTON_STEP_IN_dy12 8
+#define RP3P_SIDE_NEWTON_STEP_IN_dx23 9
+#define RP3P_SIDE_NEWTON_STEP_IN_dy23 10
+#define RP3P_SIDE_NEWTON_STEP_IN_dx31 11
+#define RP3P_SIDE_NEWTON_STEP_IN_dy31 12
+#define RP3P_SIDE_NEWTON_STEP_IN_D12 13
+#define RP3P_SIDE_NEWTON_STEP_IN_D23 14
+#define RP3P_SIDE_NEWTON_STEP_IN_D31 15
+#define RP3P_SIDE_NEWTON_STEP_IN_lam1 16
+#define RP3P_SIDE_NEWTON_STEP_IN_lam2 17
+#define RP3P_SIDE_NEWTON_STEP_IN_lam3 18
+#define RP3P_SIDE_NEWTON_STEP_IN_LAM 16
+#define RP3P_SIDE_NEWTON_STEP_IN_IMAGE 0
+#define RP3P_SIDE_NEWTON_STEP_IN_SIDE 7
+#define RP3P_SIDE_NEWTON_STEP_IN_DIST 13
+#define RP3P_SIDE_NEWTON_STEP_OUT_SIZE 3
+#define RP3P_SIDE_NEWTON_STEP_OUT_dlam1 0
+#define RP3P_SIDE_NEWTON_STEP_OUT_dlam2 1
+#define RP3P_SIDE_NEWTON_STEP_OUT_dlam3 2
+static void side_newton_step(const double in[RP3P_SIDE_NEWTON_STEP_IN_SIZE], double out[RP3P_SIDE_NEWTON_STEP_OUT_SIZE])
 {
-    const double g11 = in[0];
-    const double g22 = in[1];
-    const double g33 = in[2];
-    const double g12 = in[3];
-    const double g23 = in[4];
-    const double g31 = in[5];
-    const double lam1 = in[9];
-    const double lam2 = in[10];
-    const double lam3 = in[11];
-    const double _tmp0 = 2.0*lam1;
-    const double _tmp1 = _tmp0*g11;
-    const double _tmp2 = 2.0*g12;
-    const double _tmp3 = 2.0*lam2;
-    const double _tmp4 = 2.0*lam3;
-    const double _tmp5 = -2.0*g33*lam3;
-    out[0] = _tmp1 - _tmp2*lam2;
-    out[1] = -_tmp2*lam1 + 2.0*g22*lam2;
+    const double x1 = in[0];
+    const double y1 = in[1];
+    const double x2 = in[2];
+    const double y2 = in[3];
+    const double x3 = in[4];
+    const double y3 = in[5];
+    const double z = in[6];
+    const double dx12 = in[7];
+    const double dy12 = in[8];
+    const double dx23 = in[9];
+    const double dy23 = in[10];
+    const double dx31 = in[11];
+    const double dy31 = in[12];
+    const double D12 = in[13];
+    const double D23 = in[14];
+    const double D31 = in[15];
+    const double lam1 = in[16];
+    const double lam2 = in[17];
+    const double lam3 = in[18];
+    const double _tmp0 = (z*z);
+    const double _tmp1 = -lam3;
+    const double _tmp2 = _tmp1 + lam1;
+    const double _tmp3 = -_tmp2*x1 + dx31*lam3;
+    const double _tmp4 = -_tmp2*y1 + dy31*lam3;
+    const double _tmp5 = -D31 + _tmp0*(_tmp2*_tmp2) + (_tmp3*_tmp3) + (_tmp4*_tmp4);
+    const double _tmp6 = lam1 - lam2;
+    const double _tmp7 = _tmp0*_tmp6;
+    const double _tmp8 = _tmp6*x2 + dx12*lam1;
+    const double _tmp9 = _tmp6*y2 + dy12*lam1;
+    const double _tmp10 = _tmp7 + _tmp8*x2 + _tmp9*y2;
+    const double _tmp11 = _tmp1 + lam2;
+    const double _tmp12 = _tmp0*_tmp11;
+    const double _tmp13 = _tmp11*x3 + dx23*lam2;
+    const double _tmp14 = _tmp11*y3 + dy23*lam2;
+    const double _tmp15 = _tmp12 + _tmp13*x3 + _tmp14*y3;
+    const double _tmp16 = _tmp10*_tmp15;
+    const double _tmp17 = -_tmp0*_tmp2;
+    const double _tmp18 = _tmp17 + _tmp3*x3 + _tmp4*y3;
+    const double _tmp19 = -D23 + _tmp0*(_tmp11*_tmp11) + (_tmp13*_tmp13) + (_tmp14*_tmp14);
+    const double _tmp20 = _tmp18*_tmp19;
+    const double _tmp21 = -D12 + _tmp0*(_tmp6*_tmp6) + (_tmp8*_tmp8) + (_tmp9*_tmp9);
+    const double _tmp22 = _tmp12 + _tmp13*x2 + _tmp14*y2;
+    const double _tmp23 = _tmp18*_tmp22;
+    const double _tmp24 = _tmp7 + _tmp8*x1 + _tmp9*y1;
+    const double _tmp25 = _tmp17 + _tmp3*x1 + _tmp4*y1;
+    const double _tmp26 = (1.0/2.0)/(-_tmp16*_tmp25 + _tmp23*_tmp24);
+    const double _tmp27 = _tmp24*_tmp5;
+    const double _tmp28 = _tmp21*_tmp25;
+    out[0] = _tmp26*(_tmp10*_tmp20 + _tmp16*_tmp5 + _tmp21*_tmp23);
+    out[1] = _tmp26*(_tmp15*_tmp27 + _tmp15*_tmp28 + _tmp20*_tmp24);
+    out[2] = _tmp26*(_tmp10*_tmp19*_tmp25 + _tmp22*_tmp27 + _tmp22*_tmp28);
+}
+
+/* J = dF/dlambda of eq. 12 in eq. 11's form, row-major (rows F12, F23, F31). From eq. 12 in eq. 11's form (derivations.difference_form.jacobian); 67 ops after CSE.
+ * in:  x1, y1, x2, y2, x3, y3, z, dx12, dy12, dx23, dy23, dx31, dy31, D12, D23, D31, lam1, lam2, lam3
+ * out: j11, j12, j13, j21, j22, j23, j31, j32, j33 */
+#define RP3P_SIDE_JACOBIAN_IN_SIZE 19
+#define RP3P_SIDE_JACOBIAN_IN_x1 0
+#define RP3P_SIDE_JACOBIAN_IN_y1 1
+#define RP3P_SIDE_JACOBIAN_IN_x2 2
+#define RP3P_SIDE_JACOBIAN_IN_y2 3
+#define RP3P_SIDE_JACOBIAN_IN_x3 4
+#define RP3P_SIDE_JACOBIAN_IN_y3 5
+#define RP3P_SIDE_JACOBIAN_IN_z 6
+#define RP3P_SIDE_JACOBIAN_IN_dx12 7
+#define RP3P_SIDE_JACOBIAN_IN_dy12 8
+#define RP3P_SIDE_JACOBIAN_IN_dx23 9
+#define RP3P_SIDE_JACOBIAN_IN_dy23 10
+#define RP3P_SIDE_JACOBIAN_IN_dx31 11
+#define RP3P_SIDE_JACOBIAN_IN_dy31 12
+#define RP3P_SIDE_JACOBIAN_IN_D12 13
+#define RP3P_SIDE_JACOBIAN_IN_D23 14
+#define RP3P_SIDE_JACOBIAN_IN_D31 15
+#define RP3P_SIDE_JACOBIAN_IN_lam1 16
+#define RP3P_SIDE_JACOBIAN_IN_lam2 17
+#define RP3P_SIDE_JACOBIAN_IN_lam3 18
+#define RP3P_SIDE_JACOBIAN_IN_LAM 16
+#define RP3P_SIDE_JACOBIAN_IN_IMAGE 0
+#define RP3P_SIDE_JACOBIAN_IN_SIDE 7
+#define RP3P_SIDE_JACOBIAN_IN_DIST 13
+#define RP3P_SIDE_JACOBIAN_OUT_SIZE 9
+#define RP3P_SIDE_JACOBIAN_OUT_j11 0
+#define RP3P_SIDE_JACOBIAN_OUT_j12 1
+#define RP3P_SIDE_JACOBIAN_OUT_j13 2
+#define RP3P_SIDE_JACOBIAN_OUT_j21 3
+#define RP3P_SIDE_JACOBIAN_OUT_j22 4
+#define RP3P_SIDE_JACOBIAN_OUT_j23 5
+#define RP3P_SIDE_JACOBIAN_OUT_j31 6
+#define RP3P_SIDE_JACOBIAN_OUT_j32 7
+#define RP3P_SIDE_JACOBIAN_OUT_j33 8
+static void side_jacobian(const double in[RP3P_SIDE_JACOBIAN_IN_SIZE], double out[RP3P_SIDE_JACOBIAN_OUT_SIZE])
+{
+    const double x1 = in[0];
+    const double y1 = in[1];
+    const double x2 = in[2];
+    const double y2 = in[3];
+    const double x3 = in[4];
+    const double y3 = in[5];
+    const double z = in[6];
+    const double dx12 = in[7];
+    const double dy12 = in[8];
+    const double dx23 = in[9];
+    const double dy23 = in[10];
+    const double dx31 = in[11];
+    const double dy31 = in[12];
+    const double lam1 = in[16];
+    const double lam2 = in[17];
+    const double lam3 = in[18];
+    const double _tmp0 = lam1 - lam2;
+    const double _tmp1 = 2.0*(z*z);
+    const double _tmp2 = _tmp0*_tmp1;
+    const double _tmp3 = 2.0*_tmp0*x2 + 2.0*dx12*lam1;
+    const double _tmp4 = 2.0*_tmp0*y2 + 2.0*dy12*lam1;
+    const double _tmp5 = -lam3;
+    const double _tmp6 = _tmp5 + lam2;
+    const double _tmp7 = _tmp1*_tmp6;
+    const double _tmp8 = 2.0*_tmp6*x3 + 2.0*dx23*lam2;
+    const double _tmp9 = 2.0*_tmp6*y3 + 2.0*dy23*lam2;
+    const double _tmp10 = -_tmp5 - lam1;
+    const double _tmp11 = _tmp1*_tmp10;
+    const double _tmp12 = 2.0*_tmp10*x1 + 2.0*dx31*lam3;
+    const double _tmp13 = 2.0*_tmp10*y1 + 2.0*dy31*lam3;
+    out[0] = _tmp2 + _tmp3*x1 + _tmp4*y1;
+    out[1] = -_tmp2 - _tmp3*x2 - _tmp4*y2;
     out[2] = 0.0;
     out[3] = 0.0;
-    out[4] = _tmp3*g22 - _tmp4*g23;
-    out[5] = -_tmp3*g23 - _tmp5;
-    out[6] = _tmp1 - _tmp4*g31;
+    out[4] = _tmp7 + _tmp8*x2 + _tmp9*y2;
+    out[5] = -_tmp7 - _tmp8*x3 - _tmp9*y3;
+    out[6] = -_tmp11 - _tmp12*x1 - _tmp13*y1;
     out[7] = 0.0;
-    out[8] = -_tmp0*g31 - _tmp5;
+    out[8] = _tmp11 + _tmp12*x3 + _tmp13*y3;
 }
 
 /* rows q_k of B^-1, B = [D1 D2 D1xD2] of the object sides D1 = X12, D2 = X31. From eq. 6 aligned (derivations.alignment.dual_basis), once per problem; 42 ops after CSE.
@@ -780,21 +846,28 @@ static void point_centres(const double in[RP3P_POINT_CENTRES_IN_SIZE], double ou
     out[8] = Z3 + _tmp6*r33 - _tmp7*r31 - _tmp8*r32;
 }
 
-/* One buffer serves the kernels that read (g, d, lambda), and back_substitution (g, d, v)
- * and fallback_scale (g, d, lambda1) read its front: their layouts must agree. */
-#define RP3P_EQ12_SIZE RP3P_SCALE_RESIDUAL_IN_SIZE
-#define RP3P_EQ12_GD RP3P_SCALE_RESIDUAL_IN_GD
-#define RP3P_EQ12_LAM RP3P_SCALE_RESIDUAL_IN_LAM
-#if RP3P_NEWTON_STEP_IN_SIZE != RP3P_EQ12_SIZE || RP3P_NEWTON_STEP_IN_GD != RP3P_EQ12_GD || \
-    RP3P_NEWTON_STEP_IN_LAM != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_GD != RP3P_EQ12_GD ||  \
-    RP3P_SCALE_JACOBIAN_IN_LAM != RP3P_EQ12_LAM || RP3P_BACK_SUBSTITUTION_IN_GD != RP3P_EQ12_GD || \
-    RP3P_BACK_SUBSTITUTION_IN_v != RP3P_EQ12_LAM || RP3P_FALLBACK_SCALE_IN_GD != RP3P_EQ12_GD || \
-    RP3P_FALLBACK_SCALE_IN_lam1 != RP3P_EQ12_LAM || RP3P_SCALE_JACOBIAN_IN_SIZE != RP3P_EQ12_SIZE
+/* One buffer serves back_substitution (g, d, v) and fallback_scale (g, d, lambda1): their
+ * layouts must agree. Another serves the kernels of eq. 12 in eq. 11's form, which read
+ * (image, image differences, D, lambda). */
+#define RP3P_EQ12_SIZE RP3P_BACK_SUBSTITUTION_IN_SIZE
+#define RP3P_EQ12_GD RP3P_BACK_SUBSTITUTION_IN_GD
+#define RP3P_EQ12_LAM RP3P_BACK_SUBSTITUTION_IN_v
+#define RP3P_SIDE_SIZE RP3P_SIDE_RESIDUAL_IN_SIZE
+#define RP3P_SIDE_LAM RP3P_SIDE_RESIDUAL_IN_LAM
+#if RP3P_FALLBACK_SCALE_IN_GD != RP3P_EQ12_GD || RP3P_FALLBACK_SCALE_IN_lam1 != RP3P_EQ12_LAM ||    \
+    RP3P_SIDE_NEWTON_STEP_IN_SIZE != RP3P_SIDE_SIZE || RP3P_SIDE_JACOBIAN_IN_SIZE != RP3P_SIDE_SIZE || \
+    RP3P_SIDE_NEWTON_STEP_IN_LAM != RP3P_SIDE_LAM || RP3P_SIDE_JACOBIAN_IN_LAM != RP3P_SIDE_LAM ||  \
+    RP3P_SIDE_NEWTON_STEP_IN_DIST != RP3P_SIDE_RESIDUAL_IN_DIST ||                                \
+    RP3P_SIDE_JACOBIAN_IN_DIST != RP3P_SIDE_RESIDUAL_IN_DIST ||                                   \
+    RP3P_SIDE_NEWTON_STEP_IN_IMAGE != RP3P_SIDE_RESIDUAL_IN_IMAGE ||                              \
+    RP3P_SIDE_JACOBIAN_IN_IMAGE != RP3P_SIDE_RESIDUAL_IN_IMAGE ||                                 \
+    RP3P_SIDE_NEWTON_STEP_IN_SIDE != RP3P_SIDE_RESIDUAL_IN_SIDE ||                                \
+    RP3P_SIDE_JACOBIAN_IN_SIDE != RP3P_SIDE_RESIDUAL_IN_SIDE
 #error "the eq. 12 kernels no longer share the input layout the driver assumes"
 #endif
 /* Outputs read as vectors from index 0: lambda steps, the row-major Jacobian. */
-#if RP3P_NEWTON_STEP_OUT_dlam1 != 0 || RP3P_SCALE_JACOBIAN_OUT_j11 != 0 || \
-    RP3P_SCALE_JACOBIAN_OUT_j21 != 3 || RP3P_SCALE_JACOBIAN_OUT_j31 != 6 ||   \
+#if RP3P_SIDE_NEWTON_STEP_OUT_dlam1 != 0 || RP3P_SIDE_JACOBIAN_OUT_j11 != 0 || \
+    RP3P_SIDE_JACOBIAN_OUT_j21 != 3 || RP3P_SIDE_JACOBIAN_OUT_j31 != 6 ||    \
     RP3P_ALIGNMENT_OUT_r11 != 0 || RP3P_BACK_SUBSTITUTION_OUT_lam1 != 0 ||    \
     RP3P_POINT_CENTRES_OUT_X0_1 != 0 || RP3P_MEAN_CENTRE_OUT_X0 != 0
 #error "a kernel's outputs are no longer in the order the driver reads them"
@@ -883,22 +956,26 @@ static int rp3p_finite(const double *v, int n)
     return z == 0.0;
 }
 
-/* Largest relative residual |F_ij| / d_ij of eq. 12 at in = (g, d, lambda); w = 1 / d. */
-static double rp3p_residual(const double in[RP3P_EQ12_SIZE], const double w[3])
+/* Largest relative residual |F_ij| / d_ij of eq. 12 in eq. 11's form at in = (image, image
+ * differences, D, lambda); w = 1 / d. */
+static double rp3p_residual(const double in[RP3P_SIDE_SIZE], const double w[3])
 {
-    double f[RP3P_SCALE_RESIDUAL_OUT_SIZE], r0, r1, r2;
-    scale_residual(in, f);
-    r0 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f12]) * w[0];
-    r1 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f23]) * w[1];
-    r2 = fabs(f[RP3P_SCALE_RESIDUAL_OUT_f31]) * w[2];
+    double f[RP3P_SIDE_RESIDUAL_OUT_SIZE], r0, r1, r2;
+    side_residual(in, f);
+    r0 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f12]) * w[0];
+    r1 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f23]) * w[1];
+    r2 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f31]) * w[2];
     return r0 > r1 ? (r0 > r2 ? r0 : r2) : (r1 > r2 ? r1 : r2);
 }
 
-/* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 = in[EQ12_LAM]
- * (fallback_scale on the front of the eq. 12 buffer); root is 0 for a complex pair. */
-static double rp3p_fallback_roots(const double in[RP3P_EQ12_SIZE], double *root)
+/* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 (fallback_scale
+ * on g, d); root is 0 for a complex pair. */
+static double rp3p_fallback_roots(const double gd[RP3P_GD_SIZE], double lam1, double *root)
 {
-    double quad[RP3P_FALLBACK_SCALE_OUT_SIZE];
+    double quad[RP3P_FALLBACK_SCALE_OUT_SIZE], in[RP3P_FALLBACK_SCALE_IN_SIZE];
+    int i;
+    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_FALLBACK_SCALE_IN_GD + i] = gd[i];
+    in[RP3P_FALLBACK_SCALE_IN_lam1] = lam1;
     fallback_scale(in, quad);
     *root = sqrt(quad[RP3P_FALLBACK_SCALE_OUT_rad2] > 0 ? quad[RP3P_FALLBACK_SCALE_OUT_rad2] : 0.0);
     return quad[RP3P_FALLBACK_SCALE_OUT_mid];
@@ -907,11 +984,12 @@ static double rp3p_fallback_roots(const double in[RP3P_EQ12_SIZE], double *root)
 /* The fallback factor lambda_k (k = RP3P_FALLBACK_INDEX) from lambda1 by eq. 12: of the two
  * roots, the positive one with the smaller residual replaces lambda_k in `in` if that
  * residual is below res; returns the residual kept. */
-static double rp3p_better_fallback(double in[RP3P_EQ12_SIZE], const double w[3], double res)
+static double rp3p_better_fallback(const double gd[RP3P_GD_SIZE], double in[RP3P_SIDE_SIZE],
+                                   const double w[3], double res)
 {
-    double *fb = in + RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX, keep = *fb, root, mid;
+    double *fb = in + RP3P_SIDE_LAM + RP3P_FALLBACK_INDEX, keep = *fb, root, mid;
     int sg;
-    mid = rp3p_fallback_roots(in, &root);
+    mid = rp3p_fallback_roots(gd, in[RP3P_SIDE_LAM], &root);
     for (sg = -1; sg <= 1; sg += 2) {
         double rb;
         *fb = mid + sg * root;
@@ -1047,20 +1125,20 @@ static int rp3p_null(const double jac[9], int transpose, double v[3])
  * resection/p3p.py): F(lam + t n) = t J n + t^2 Q(n) with Q the quadratic part (F at d = 0),
  * J the generated Jacobian of eq. 12, n and u the null directions of J (rows / columns),
  * t = -u.Jn / u.Q(n). Returns 0 where there is none. */
-static int rp3p_second_root(const double gd[RP3P_GD_SIZE], const double lam[3], double out[3])
+static int rp3p_second_root(const double side[RP3P_SIDE_SIZE], const double lam[3], double out[3])
 {
-    double in[RP3P_EQ12_SIZE], q0[RP3P_EQ12_SIZE], qv[RP3P_SCALE_RESIDUAL_OUT_SIZE];
-    double jac[RP3P_SCALE_JACOBIAN_OUT_SIZE], n[3], u[3], jn = 0.0, qn = 0.0, t;
+    double in[RP3P_SIDE_SIZE], q0[RP3P_SIDE_SIZE], qv[RP3P_SIDE_RESIDUAL_OUT_SIZE];
+    double jac[RP3P_SIDE_JACOBIAN_OUT_SIZE], n[3], u[3], jn = 0.0, qn = 0.0, t;
     int i;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = q0[RP3P_EQ12_GD + i] = gd[i];
-    for (i = 0; i < 3; ++i) { /* d = 0: the quadratic part */
-        q0[RP3P_SCALE_RESIDUAL_IN_d12 + i] = 0.0;
-        in[RP3P_EQ12_LAM + i] = lam[i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = q0[i] = side[i];
+    for (i = 0; i < 3; ++i) { /* D = 0: the quadratic part */
+        q0[RP3P_SIDE_RESIDUAL_IN_DIST + i] = 0.0;
+        in[RP3P_SIDE_LAM + i] = lam[i];
     }
-    scale_jacobian(in, jac);
+    side_jacobian(in, jac);
     if (!rp3p_null(jac, 0, n) || !rp3p_null(jac, 1, u)) return 0;
-    for (i = 0; i < 3; ++i) q0[RP3P_EQ12_LAM + i] = n[i];
-    scale_residual(q0, qv);
+    for (i = 0; i < 3; ++i) q0[RP3P_SIDE_LAM + i] = n[i];
+    side_residual(q0, qv);
     for (i = 0; i < 3; ++i) {
         const double *row = jac + 3 * i;
         jn += u[i] * (row[0] * n[0] + row[1] * n[1] + row[2] * n[2]);
@@ -1078,12 +1156,14 @@ struct rp3p_problem {
     double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_collect */
     double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
     double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
+    double side[RP3P_SIDE_SIZE];             /* eq. 11's form: image, differences, D */
     double roots[4], extra[4][3];            /* eliminant roots; second candidates (lambda) */
     int nroots, nextra, twin[4], second[4];  /* twin: near-double root; second: from one */
     double ain[RP3P_ALIGNMENT_IN_SIZE];      /* alignment input: B^-1 and the image block */
     double cin[RP3P_MEAN_CENTRE_IN_SIZE];    /* mean_centre input: mean point, image block */
     double objframe[3][3];                   /* the object side of the triad, once needed */
     int have_frame;
+    int perm[3], first;                      /* canonical order; where the caller's point 1 is */
 };
 
 /* Stage normalise: checks the input; image vectors (x/z, y/z, -1); objects centred, largest
@@ -1139,8 +1219,17 @@ static void rp3p_candidates(struct rp3p_problem *p)
 {
     double e[RP3P_ELIMINANT_OUT_SIZE];
     int i, j;
+    const double *img = p->data + RP3P_SCALE_SYSTEM_IN_IMAGE;
     scale_system(p->data, p->gd);
-    for (i = 0; i < 3; ++i) p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+    for (i = 0; i < 3; ++i) {
+        p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        /* eq. 11's form: the image differences x_i - x_j, y_i - y_j (eq. 7) */
+        p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i] = img[2 * i] - img[2 * ((i + 1) % 3)];
+        p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i + 1] =
+            img[2 * i + 1] - img[2 * ((i + 1) % 3) + 1];
+    }
+    for (i = 0; i < RP3P_IMAGE_SIZE; ++i) p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + i] = img[i];
     eliminant(p->gd, e);
     p->nroots = rp3p_quartic_roots(e, p->roots);
     p->nextra = 0;
@@ -1165,11 +1254,10 @@ static void rp3p_add_extra(struct rp3p_problem *p, const double lam[3], double v
 /* The back-substitution of root j failed (0/0 where two solutions share the root, e.g. two
  * points at equal depth) or the root is a twin: lambda_k from eq. 12 for its pair with
  * lambda1; when both roots are usable, both become candidates. in = (g, d, lambda1, ...). */
-static void rp3p_fallback_start(struct rp3p_problem *p, double in[RP3P_EQ12_SIZE], double lam[3])
+static void rp3p_fallback_start(struct rp3p_problem *p, double lam[3])
 {
     double root, mid, lo, hi, *fb = lam + RP3P_FALLBACK_INDEX;
-    in[RP3P_EQ12_LAM] = lam[0];
-    mid = rp3p_fallback_roots(in, &root);
+    mid = rp3p_fallback_roots(p->gd, lam[0], &root);
     lo = mid - root;
     hi = mid + root;
     if (!isfinite(*fb) || !(*fb > 0)) {
@@ -1202,10 +1290,12 @@ static int rp3p_start(struct rp3p_problem *p, int j, double lam[3])
     if (isfinite(*fb) && !(*fb > 0) && !p->twin[j]) {
         /* a negative factor that satisfies eq. 12 is a real but non-physical solution:
          * dropped (the fallback would restart Newton from a point that is none) */
-        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
-        if (rp3p_residual(in, p->w) <= RP3P_RESIDUAL_TOLERANCE) return 0;
+        double side[RP3P_SIDE_SIZE];
+        for (i = 0; i < RP3P_SIDE_SIZE; ++i) side[i] = p->side[i];
+        for (i = 0; i < 3; ++i) side[RP3P_SIDE_LAM + i] = lam[i];
+        if (rp3p_residual(side, p->w) <= RP3P_RESIDUAL_TOLERANCE) return 0;
     }
-    if (!isfinite(*fb) || !(*fb > 0) || p->twin[j]) rp3p_fallback_start(p, in, lam);
+    if (!isfinite(*fb) || !(*fb > 0) || p->twin[j]) rp3p_fallback_start(p, lam);
     return 1;
 }
 
@@ -1213,16 +1303,16 @@ static int rp3p_start(struct rp3p_problem *p, int j, double lam[3])
  * ill-conditioned where its denominator vanishes, so restart from the other two start values
  * and the better root of eq. 12 for the fallback factor, if that is better. Returns the
  * residual at lam (in holds lam). */
-static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_EQ12_SIZE],
+static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_SIDE_SIZE],
                            const double start[3], double lam[3], double res)
 {
-    double trial[RP3P_EQ12_SIZE];
+    double trial[RP3P_SIDE_SIZE];
     int i;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) trial[RP3P_EQ12_GD + i] = in[RP3P_EQ12_GD + i];
-    for (i = 0; i < 3; ++i) trial[RP3P_EQ12_LAM + i] = start[i];
-    trial[RP3P_EQ12_LAM + RP3P_FALLBACK_INDEX] = lam[RP3P_FALLBACK_INDEX];
-    if (rp3p_better_fallback(trial, p->w, res) < res) {
-        for (i = 0; i < 3; ++i) lam[i] = in[RP3P_EQ12_LAM + i] = trial[RP3P_EQ12_LAM + i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) trial[i] = in[i];
+    for (i = 0; i < 3; ++i) trial[RP3P_SIDE_LAM + i] = start[i];
+    trial[RP3P_SIDE_LAM + RP3P_FALLBACK_INDEX] = lam[RP3P_FALLBACK_INDEX];
+    if (rp3p_better_fallback(p->gd, trial, p->w, res) < res) {
+        for (i = 0; i < 3; ++i) lam[i] = in[RP3P_SIDE_LAM + i] = trial[RP3P_SIDE_LAM + i];
         res = rp3p_residual(in, p->w);
     }
     return res;
@@ -1241,12 +1331,12 @@ static int rp3p_negligible(const double step[3], const double lam[3], double tol
  * is a solution: converged, finite, positive, no point (nearly) at the projection centre. */
 static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
 {
-    double in[RP3P_EQ12_SIZE], start[3], step[RP3P_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
+    double in[RP3P_SIDE_SIZE], start[3], step[RP3P_SIDE_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
     int i, it, accepted = 0, settled = !near;
-    for (i = 0; i < RP3P_GD_SIZE; ++i) in[RP3P_EQ12_GD + i] = p->gd[i];
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
     for (i = 0; i < 3; ++i) start[i] = lam[i];
     for (it = 0; it < RP3P_NEWTON_STEPS + RP3P_EXTRA_NEWTON_STEPS; ++it) {
-        for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+        for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
         res = -1.0;
         if (it >= RP3P_NEWTON_STEPS) { /* further steps only while not converged */
             res = rp3p_residual(in, p->w);
@@ -1256,7 +1346,7 @@ static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
                 if (res <= RP3P_CONVERGED_TOLERANCE && settled) break;
             }
         }
-        newton_step(in, step);
+        side_newton_step(in, step);
         if (rp3p_finite(step, 3))
             for (i = 0; i < 3; ++i) lam[i] -= step[i];
         if (near)
@@ -1270,7 +1360,7 @@ static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
         }
         res = -1.0;
     }
-    for (i = 0; i < 3; ++i) in[RP3P_EQ12_LAM + i] = lam[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
     if (res < 0 && !accepted) res = rp3p_residual(in, p->w);
     if (!(accepted || res <= RP3P_RESIDUAL_TOLERANCE) || !rp3p_finite(lam, 3) || !(lam[0] > 0) ||
         !(lam[1] > 0) || !(lam[2] > 0))
@@ -1322,31 +1412,93 @@ static int rp3p_rotation(struct rp3p_problem *p, const double lam[3], double r[9
     return rp3p_finite(r, 9) && rp3p_finite(mean, 3);
 }
 
-/* The solutions so far, normalised (lambda for unit object scale), by increasing lambda_1. */
+/* The solutions so far, normalised (lambda for unit object scale), by increasing lambda of
+ * the caller's point 1; fit: the residual of eq. 12. */
 struct rp3p_solutions {
-    double lam[4][3], size2[4];
+    double lam[4][3], size2[4], fit[4];
     int count;
 };
 
-/* Stage collect: drops lam if it duplicates a solution (|gap|^2 <= 2 tol^2 (|l|^2 + |l'|^2))
- * or four are known; else inserts it by increasing lambda_1, undoing the normalisation of
- * the centre. */
+/* Whether b is the same root of eq. 12 as the solution a (see same_root in
+ * resection/solver.py): |b - a| <= 1 / (L |J(a)^-1|_F), within which a root of the quadratic
+ * F is unique (Kantorovich; L the Lipschitz constant of J), or closer than RP3P_RESOLUTION
+ * units of rounding amplified by |J(a)^-1|_F. */
+static int rp3p_same_root(const struct rp3p_problem *p, const double a[3], const double b[3])
+{
+    const double *img = p->side + RP3P_SIDE_RESIDUAL_IN_IMAGE;
+    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE], adj[9], size2[3], lip2 = 0.0;
+    double det, inv2 = 0.0, gap2 = 0.0;
+    int i;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) {
+        in[RP3P_SIDE_LAM + i] = a[i];
+        size2[i] = img[2 * i] * img[2 * i] + img[2 * i + 1] * img[2 * i + 1] + 1.0;
+        gap2 += (b[i] - a[i]) * (b[i] - a[i]);
+    }
+    for (i = 0; i < 3; ++i) {
+        const int k = (i + 1) % 3;
+        const double t = sqrt(size2[i]) + sqrt(size2[k]);
+        lip2 += t * t * (size2[i] + size2[k]);
+    }
+    side_jacobian(in, j);
+    for (i = 0; i < 3; ++i) { /* columns of adj(J): cross products of rows */
+        const double *r1 = j + 3 * ((i + 1) % 3), *r2 = j + 3 * ((i + 2) % 3);
+        adj[3 * 0 + i] = r1[1] * r2[2] - r1[2] * r2[1];
+        adj[3 * 1 + i] = r1[2] * r2[0] - r1[0] * r2[2];
+        adj[3 * 2 + i] = r1[0] * r2[1] - r1[1] * r2[0];
+    }
+    det = j[0] * adj[0] + j[1] * adj[3] + j[2] * adj[6];
+    for (i = 0; i < 9; ++i) inv2 += adj[i] * adj[i];
+    inv2 /= det * det; /* |J^-1|_F^2 */
+    return gap2 * 4.0 * lip2 * inv2 <= 1.0 ||
+           gap2 <= RP3P_RESOLUTION * RP3P_RESOLUTION * DBL_EPSILON * DBL_EPSILON * inv2;
+}
+
+/* Removes solution pos of s (the later ones move up). */
+static void rp3p_drop(struct rp3p_solutions *s, int pos, double rotation[4][3][3],
+                      double centre[4][3])
+{
+    int i, c;
+    for (--s->count; pos < s->count; ++pos) {
+        s->size2[pos] = s->size2[pos + 1];
+        s->fit[pos] = s->fit[pos + 1];
+        for (i = 0; i < 3; ++i) {
+            s->lam[pos][i] = s->lam[pos + 1][i];
+            centre[pos][i] = centre[pos + 1][i];
+            for (c = 0; c < 3; ++c) rotation[pos][i][c] = rotation[pos + 1][i][c];
+        }
+    }
+}
+
+/* Stage collect: where lam is the same root as a solution already kept (|gap|^2 <= 2 tol^2
+ * (|l|^2 + |l'|^2), or rp3p_same_root either way), the one with the smaller residual stays;
+ * at most four; kept by increasing lambda of the caller's point 1, the normalisation of the
+ * centre undone. */
 static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
                          const double mean[3], struct rp3p_solutions *s,
                          double rotation[4][3][3], double centre[4][3])
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
+    const int key = p->first;
+    double in[RP3P_SIDE_SIZE], fit;
     int i, c, pos;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
+    fit = rp3p_residual(in, p->w);
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
         const double g2 = s->lam[pos][2] - lam[2];
         if (g0 * g0 + g1 * g1 + g2 * g2 <=
-            2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]))
-            return;
+                2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]) ||
+            rp3p_same_root(p, s->lam[pos], lam) || rp3p_same_root(p, lam, s->lam[pos])) {
+            if (!(fit < s->fit[pos])) return;
+            rp3p_drop(s, pos--, rotation, centre);
+        }
     }
     if (s->count == 4) return;
-    for (pos = s->count; pos > 0 && s->lam[pos - 1][0] > lam[0]; --pos) {
+    for (pos = s->count; pos > 0 && s->lam[pos - 1][key] > lam[key]; --pos) {
         s->size2[pos] = s->size2[pos - 1];
+        s->fit[pos] = s->fit[pos - 1];
         for (i = 0; i < 3; ++i) {
             s->lam[pos][i] = s->lam[pos - 1][i];
             centre[pos][i] = centre[pos - 1][i];
@@ -1354,12 +1506,53 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
         }
     }
     s->size2[pos] = size2;
+    s->fit[pos] = fit;
     for (i = 0; i < 3; ++i) {
         s->lam[pos][i] = lam[i];
         centre[pos][i] = p->centroid[i] + p->scale * mean[i];
         for (c = 0; c < 3; ++c) rotation[pos][i][c] = r[3 * i + c];
     }
     ++s->count;
+}
+
+/* The order in which the solver takes the points (see canonical_order in resection/solver.py):
+ * point 2 is the vertex opposite the longest object side, point 1 the farther of the other two
+ * from it. perm[k] is the caller's index of the solver's point k. Sides from pre-scaled offsets
+ * (no overflow at 1e200). */
+static void rp3p_canonical_order(const double object[3][3], int perm[3])
+{
+    double big = 0.0, side[3], inv;
+    int v, c, apex = 0, next, prev;
+    for (v = 0; v < 3; ++v)
+        for (c = 0; c < 3; ++c) big = fabs(object[v][c]) > big ? fabs(object[v][c]) : big;
+    inv = big > 0 ? 1.0 / big : 1.0;
+    for (v = 0; v < 3; ++v) { /* side[v]: opposite vertex v */
+        const int a = (v + 1) % 3, b = (v + 2) % 3;
+        side[v] = 0.0;
+        for (c = 0; c < 3; ++c) {
+            const double d = object[a][c] * inv - object[b][c] * inv;
+            side[v] += d * d;
+        }
+    }
+    for (v = 1; v < 3; ++v)
+        if (side[v] > side[apex]) apex = v;
+    next = (apex + 1) % 3;
+    prev = (apex + 2) % 3;
+    perm[0] = side[prev] >= side[next] ? next : prev; /* |X_next - X_apex| is side[prev] */
+    perm[1] = apex;
+    perm[2] = 3 - perm[0] - apex;
+}
+
+/* The problem in the canonical order: im, ob the points as the solver takes them. */
+static void rp3p_reorder(const double image[3][2], const double object[3][3], double im[3][2],
+                         double ob[3][3], int perm[3])
+{
+    int i, c;
+    rp3p_canonical_order(object, perm);
+    for (i = 0; i < 3; ++i) {
+        for (c = 0; c < 2; ++c) im[i][c] = image[perm[i]][c];
+        for (c = 0; c < 3; ++c) ob[i][c] = object[perm[i]][c];
+    }
 }
 
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
@@ -1374,9 +1567,13 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 {
     struct rp3p_problem p;
     struct rp3p_solutions s;
+    double im[3][2], ob[3][3];
     int i, j;
     s.count = 0;
-    if (!rp3p_normalise(image, object, camera_constant, &p)) return 0;
+    rp3p_reorder(image, object, im, ob, p.perm);
+    if (!rp3p_normalise((const double(*)[2])im, (const double(*)[3])ob, camera_constant, &p))
+        return 0;
+    p.first = p.perm[0] == 0 ? 0 : (p.perm[1] == 0 ? 1 : 2);
     rp3p_candidates(&p);
     for (j = 0; j < p.nroots + p.nextra; ++j) { /* (second candidates are appended) */
         const int near = j >= p.nroots || p.twin[j];
@@ -1386,12 +1583,12 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
          * starts: from a converged near candidate also start at the second root along the
          * null direction of J (duplicates are dropped by rp3p_collect) */
         if (near && !(j >= p.nroots && p.second[j - p.nroots]) && p.nextra < 4 &&
-            rp3p_second_root(p.gd, lam, p.extra[p.nextra]))
+            rp3p_second_root(p.side, lam, p.extra[p.nextra]))
             p.second[p.nextra++] = 1;
         if (rp3p_rotation(&p, lam, r, mean)) rp3p_collect(&p, lam, r, mean, &s, rotation, centre);
     }
     if (scales != NULL) /* lambda for (x/z, y/z, -1) and a unit object scale -> input units */
         for (j = 0; j < s.count; ++j)
-            for (i = 0; i < 3; ++i) scales[j][i] = s.lam[j][i] * (p.scale * p.inv_z);
+            for (i = 0; i < 3; ++i) scales[j][p.perm[i]] = s.lam[j][i] * (p.scale * p.inv_z);
     return s.count;
 }

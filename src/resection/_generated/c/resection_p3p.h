@@ -9,10 +9,10 @@
  *   scale_system            40 ops   eq. 12 (derivations.scale_factors.scale_factor_system), eq. 7
  *   eliminant              141 ops   eq. 12 eliminated (derivations.elimination.grunert)
  *   back_substitution       32 ops   eq. 12 (derivations.elimination.grunert)
- *   scale_residual          29 ops   eq. 12 (derivations.scale_factors.scale_factor_system)
  *   fallback_scale          12 ops   eq. 12 (derivations.scale_factors.scale_factor_system), solved for lambda2
- *   newton_step             73 ops   eq. 12 and its Jacobian (sympy.Matrix.jacobian, adjugate)
- *   scale_jacobian          25 ops   eq. 12 and its Jacobian (sympy.Matrix.jacobian)
+ *   side_residual           44 ops   eq. 12 in eq. 11's form (derivations.difference_form.residual)
+ *   side_newton_step       102 ops   eq. 12 in eq. 11's form (derivations.difference_form) and its Jacobian (adjugate)
+ *   side_jacobian           67 ops   eq. 12 in eq. 11's form (derivations.difference_form.jacobian)
  *   object_dual_basis       42 ops   eq. 6 aligned (derivations.alignment.dual_basis), once per problem
  *   alignment               69 ops   eq. 6 aligned (derivations.alignment.rotation)
  *   orthonormalisation     107 ops   eq. 6 aligned, R orthogonal to rounding (derivations.alignment.orthonormalisation)
