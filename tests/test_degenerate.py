@@ -2,8 +2,7 @@
 and the problem), the empty result when no physically valid solution exists, and degenerate or
 near-degenerate geometry: the danger cylinder (both merging solutions, against an independent
 50-digit reference), exact and near-180° rotations, and special configurations in which the
-P3P route had gaps (found by these tests, fixed in commits e78d400 and 4f25235; the cases are
-kept as regression tests)."""
+P3P route had gaps (found by these tests and fixed; the cases are kept as regression tests)."""
 
 from __future__ import annotations
 

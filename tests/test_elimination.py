@@ -1,4 +1,4 @@
-"""Issue 4: eliminating λ2, λ3 from eq. 12 four ways, the solutions, the CLI."""
+"""Eliminating λ2, λ3 from eq. 12 four ways, the solutions, the CLI."""
 
 from __future__ import annotations
 

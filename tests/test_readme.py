@@ -12,8 +12,6 @@ from derivations.verdicts import markdown_table, registry
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
 CI = ROOT / ".ci" / "run"
-#: pages other parts of the project write for the book; a link to them may precede them
-BOOK_PAGES = {"cli.md", "limits.md", "notation.md", "real_data.md", "index.md", "errata.md"}
 
 
 def _text() -> str:
@@ -59,7 +57,7 @@ def test_readme_links_resolve() -> None:
     missing = [
         t
         for t in targets
-        if "://" not in t and not (ROOT / t).exists() and Path(t).name not in BOOK_PAGES
+        if "://" not in t and not (ROOT / t).exists()
     ]
     assert not missing, missing
 

@@ -1,4 +1,4 @@
-"""Elimination of λ2, λ3 from eq. 12: Gröbner, Dixon, Sylvester, Grunert (issue 4).
+"""Elimination of λ2, λ3 from eq. 12: Gröbner, Dixon, Sylvester, Grunert.
 
 Modules (one job each): :mod:`.systems` (eq. 12 in coordinate, Gram and cosine form and the
 proved links), :mod:`.groebner`, :mod:`.resultants` (Sylvester, Dixon/KSY), :mod:`.grunert`,
