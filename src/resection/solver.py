@@ -933,6 +933,11 @@ def p3p_batch(
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
     res = _solve_with(backend, reduced, objects, z, opts, threads)
+    bad = degenerate(reduced, objects, z)
+    if bad.any():  # refused by p3p: no valid solution here
+        res.valid[bad] = False
+        for field in (res.rotation, res.centre, res.scales):
+            field[bad] = 0.0
     return _validation.screened(res, reduced, objects, z)
 
 
@@ -953,6 +958,41 @@ def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None
         for i, j in PAIRS:
             if _sine(v[i], v[j]) <= PARALLEL:
                 raise ValueError(f"{name}: the rays of points {i + 1} and {j + 1} are parallel")
+
+
+def degenerate(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
+    """(N,) the problems that :func:`p3p` refuses (:func:`_check_distinct`), by the same
+    tests in the same floating-point operations, vectorised: coincident image or object
+    points, collinear object points, numerically parallel rays. ``p3p_batch`` gives them no
+    valid solution, so the two entry points agree on every degenerate input."""
+    bad = np.zeros(image.shape[0], dtype=bool)
+    for i, j in PAIRS:
+        bad |= np.all(image[:, i] == image[:, j], axis=-1)
+        bad |= np.all(objects[:, i] == objects[:, j], axis=-1)
+    with np.errstate(all="ignore"):
+        d = [_unit_rows(objects[:, k] - objects[:, 0]) for k in (1, 2)]
+        bad |= ~(_sine_rows(d[0], d[1]) > 1e-12)
+        rays = np.concatenate([image / z[:, None, None], -np.ones((*image.shape[:2], 1))], -1)
+        v = [_unit_rows(rays[:, i]) for i in range(3)]
+        for i, j in PAIRS:
+            bad |= ~(_sine_rows(v[i], v[j]) > PARALLEL)
+    return bad
+
+
+def _unit_rows(v: Array) -> Array:
+    """:func:`_unit_floats` of each row of v (N, 3)."""
+    big = np.abs(v).max(axis=-1, keepdims=True)
+    v = v / big
+    norm = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+    return v / norm[:, None]
+
+
+def _sine_rows(a: Array, b: Array) -> Array:
+    """:func:`_sine` of each pair of rows."""
+    c0 = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    c1 = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    c2 = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
 
 
 def _unit_floats(v: list[float]) -> list[float]:
