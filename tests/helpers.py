@@ -42,9 +42,10 @@ def dewitt_m(omega: float, phi: float, kappa: float) -> np.ndarray:
 
 
 #: Inputs (z = 1) on which a returned pose did not reproject (5.8e-8 and 1.2e-8 rad in an
-#: earlier version of the solver): found by the survey behind tests/test_properties.py (near-collinear object points,
-#: 1e-6 off the line; a 1e-3 rad half-angle field of view). Every solution of a P3P problem
-#: reprojects exactly; a backward-stable solver reproduces that whatever the conditioning.
+#: earlier version of the solver): found by the survey behind tests/test_properties.py
+#: (near-collinear object points, 1e-6 off the line; a 1e-3 rad half-angle field of view).
+#: Every solution of a P3P problem reprojects exactly; a backward-stable solver reproduces
+#: that whatever the conditioning.
 BACKWARD_CASES = {
     "near_collinear": (
         [[-1.572632008228459, -2.653431677618897], [-4.260120181110161, 2.7592199527352816],

@@ -71,8 +71,10 @@ def solutions(image: np.ndarray, objects: np.ndarray, z: float) -> list[np.ndarr
                     found.append((l1, l2, l3))
         distinct = []
         for lam in found:
-            if all(max(abs(p - q) for p, q in zip(lam, o, strict=True)) > tiny * max(lam)
-                   for o in distinct):
+            if all(
+                max(abs(p - q) for p, q in zip(lam, o, strict=True)) > tiny * max(lam)
+                for o in distinct
+            ):
                 distinct.append(lam)
         return sorted((np.array([float(t) for t in lam]) for lam in distinct), key=lambda a: a[0])
 
@@ -91,8 +93,10 @@ def root_from(image: np.ndarray, objects: np.ndarray, z: float, lam: np.ndarray)
         for _ in range(200):
             f, jac = mp.matrix(3, 1), mp.matrix(3, 3)
             for r, (i, j) in enumerate(_PAIRS):
-                u = [current[i - 1] * a - current[j - 1] * b
-                     for a, b in zip(v[i - 1], v[j - 1], strict=True)]
+                u = [
+                    current[i - 1] * a - current[j - 1] * b
+                    for a, b in zip(v[i - 1], v[j - 1], strict=True)
+                ]
                 f[r] = _dot(u, u) - d[i, j]
                 jac[r, i - 1] = 2 * _dot(u, v[i - 1])
                 jac[r, j - 1] = -2 * _dot(u, v[j - 1])

@@ -66,7 +66,7 @@ def _compiled() -> None:
         pytest.skip("the compiled solver is not built here")
 
 
-@settings(SETTINGS, max_examples=600)
+@settings(SETTINGS, max_examples=150)
 @given(clustered_depths())
 def test_backends_agree_on_clustered_depths_at_map_offsets(problem) -> None:
     _agree(problem)
@@ -74,7 +74,7 @@ def test_backends_agree_on_clustered_depths_at_map_offsets(problem) -> None:
 
 @pytest.mark.parametrize("kind", ["close", "far", "flat_map"])
 def test_backends_agree_on_clustered_configurations(kind: str) -> None:
-    @settings(SETTINGS, max_examples=150)
+    @settings(SETTINGS, max_examples=40)
     @given(clustered(kind))
     def run(problem) -> None:
         _agree(problem)

@@ -72,7 +72,7 @@ BAD_COMMON = [
     ("camera_constant", "one", r"^camera_constant: not a real array \(got a string"),
     ("camera_constant", "1.0", r"^camera_constant: not a real array \(got a string"),
     ("camera_constant", True, r"^camera_constant: not a real array \(got a boolean"),
-    ("camera_constant", None, r"^camera_constant: not a real array \(got None\)"),
+    ("camera_constant", None, r"^camera_constant: required unless camera= is given"),
     (
         "camera_constant",
         10**400,

@@ -28,7 +28,7 @@ def test_returned_poses_are_different_roots(half_fov: float, backend: str) -> No
     backend = _backend(backend)
     prob = bench.poselib_protocol(1500, np.random.default_rng(7), fov_deg=np.degrees(2 * half_fov))
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant, backend=backend)
-    checked = 0
+
     for i in np.nonzero(res.count >= 2)[0]:
         lam = res.scales[i, res.valid[i]]
         # only pairs that are close can be copies of one root (distinct roots far apart are
@@ -42,5 +42,5 @@ def test_returned_poses_are_different_roots(half_fov: float, backend: str) -> No
                 assert ra is not None and rb is not None, f"problem {i}: Newton did not converge"
                 gap = max(abs(p - q) for p, q in zip(ra, rb, strict=True)) / max(ra)
                 assert gap > 1e-30, f"problem {i}: poses {a} and {b} are one root ({lam[a]})"
-                checked += 1
+
     assert res.count.sum() > 1500  # the solver returned solutions at all

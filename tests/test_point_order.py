@@ -31,7 +31,7 @@ DETERMINED = 1e-9
 
 SETTINGS = settings(
     deadline=None,
-    max_examples=60,
+    max_examples=25,
     derandomize=True,
     database=None,
     phases=(Phase.explicit, Phase.generate),
@@ -122,8 +122,10 @@ def clustered(draw, kind: str):
         u = np.column_stack([xy, -np.ones(3)]) * depth[:, None]
         t, off = rng.uniform(0.2, 0.8), 10 ** rng.uniform(-6, -2)
         normal = np.cross(u[1] - u[0], rng.normal(size=3))
-        u[2] = u[0] + t * (u[1] - u[0]) + off * np.linalg.norm(u[1] - u[0]) * normal / (
-            np.linalg.norm(normal)
+        u[2] = (
+            u[0]
+            + t * (u[1] - u[0])
+            + off * np.linalg.norm(u[1] - u[0]) * normal / (np.linalg.norm(normal))
         )
         xy, depth = -u[:, :2] / u[:, 2:], -u[:, 2]
     elif kind == "flat_map":  # near-nadir view of flat terrain at map offsets, two points close

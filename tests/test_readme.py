@@ -54,11 +54,7 @@ def test_ci_runs_the_readme_commands_in_the_same_order() -> None:
 def test_readme_links_resolve() -> None:
     targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", _text())
     assert targets
-    missing = [
-        t
-        for t in targets
-        if "://" not in t and not (ROOT / t).exists()
-    ]
+    missing = [t for t in targets if "://" not in t and not (ROOT / t).exists()]
     assert not missing, missing
 
 

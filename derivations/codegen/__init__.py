@@ -85,7 +85,7 @@ from derivations.codegen.catalogue import c_kernels, kernels
 from derivations.codegen.counts import operation_counts
 from derivations.codegen.files import generate, outputs
 from derivations.codegen.kernel import Kernel
-from derivations.codegen.names import DIST, GENERATED, GRAM, LAMBDAS, ROOT, T, V
+from derivations.codegen.names import DIST, GENERATED, GRAM, GRAM_INPUTS, LAMBDAS, ROOT, T, V
 from derivations.codegen.numpy_backend import constants_source, numpy_source
 from derivations.codegen.pose_stages import (
     cayley_solve,
@@ -112,6 +112,7 @@ __all__ = [
     "ELIMINANT",
     "GENERATED",
     "GRAM",
+    "GRAM_INPUTS",
     "LAMBDAS",
     "ROOT",
     "Elimination",
