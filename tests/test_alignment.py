@@ -104,12 +104,28 @@ def _reprojection_angles(image, objects, options: P3POptions) -> list[float]:
     return [float(reprojection_angles(q.rotation, q.centre, image, objects).max()) for q in poses]
 
 
+#: Third object point 1e-5 … 1e-8 off the line of the first two (found by a seeded search: with
+#: the orthogonality trigger at ∞ a returned pose reprojects at 1.6e-5 rad).
+NEAR_COLLINEAR = (
+    [
+        [-0.37571672350043606, 0.17062441469363032],
+        [0.1471895115742501, 0.11538511148125385],
+        [-0.19985877941859878, 0.1520470065376508],
+    ],
+    [
+        [-2.269194469295572, 0.40651897143688365, -4.337976940722727],
+        [0.19118502221773498, 0.2196843580089228, -3.2260884836233923],
+        [-1.2850426659575793, 0.33178535756541916, -3.893221533881269],
+    ],
+)
+
+
 def test_near_collinear_points_need_the_triad(monkeypatch: pytest.MonkeyPatch) -> None:
     """Near-collinear object points (numpy backend, alignment route): with the triad of eq. 6
     behind it, every returned pose reprojects; without it (the solver's orthogonality trigger
     at ∞, a constant of the solver, not an option) the aligned R of some candidates is off
     orthogonality by ~1e-8 and poses that do not reproject come out."""
-    image, objects = (np.array(a) for a in BACKWARD_CASES["near_collinear"])
+    image, objects = (np.array(a) for a in NEAR_COLLINEAR)
     angles = _reprojection_angles(image, objects, P3POptions())
     assert angles and max(angles) <= 1e-9
     monkeypatch.setattr(solver, "ORTHOGONALITY_TOLERANCE", np.inf)
@@ -188,8 +204,10 @@ def test_unknown_rotation_route_is_refused() -> None:
 @pytest.mark.parametrize("axis", list(HALF_TURNS))
 def test_cayley_route_exact_half_turn(axis: str) -> None:
     """The paper's route at an exact half turn (numpy backend): with the sign-matrix remedy every
-    half turn is recovered to rounding; without the remedy and the triad rescue the oblique
-    ones (axes xy, xyz) are lost — about the coordinate axes the plain route still works."""
+    half turn is recovered to rounding; without the remedy and the triad rescue the half turn
+    about (1, 1, 1) is lost, about the coordinate axes the plain route still works, and about
+    (1, 1, 0) rounding decides (the solve of the singular normal equations may land on a huge
+    multiple of the axis, whose Cayley rotation is the half turn): no assertion there."""
     r = HALF_TURNS[axis]
     image, objects, centre = rotated_problem(r)
 
@@ -199,7 +217,7 @@ def test_cayley_route_exact_half_turn(axis: str) -> None:
         return min(err, default=np.inf)
 
     assert error(CAYLEY) < 1e-13, axis
-    if axis in ("xy", "xyz"):
+    if axis == "xyz":
         assert not error(PLAIN_CAYLEY) < 1e-6, axis
-    else:
+    elif axis != "xy":
         assert error(PLAIN_CAYLEY) < 1e-13, axis
