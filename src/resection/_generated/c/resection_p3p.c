@@ -1157,6 +1157,7 @@ struct rp3p_problem {
     double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
     double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
     double side[RP3P_SIDE_SIZE];             /* eq. 11's form: image, differences, D */
+    double lip2;                             /* L^2 / 4, L the Lipschitz constant of J */
     double roots[4], extra[4][3];            /* eliminant roots; second candidates (lambda) */
     int nroots, nextra, twin[4], second[4];  /* twin: near-double root; second: from one */
     double ain[RP3P_ALIGNMENT_IN_SIZE];      /* alignment input: B^-1 and the image block */
@@ -1230,6 +1231,14 @@ static void rp3p_candidates(struct rp3p_problem *p)
             img[2 * i + 1] - img[2 * ((i + 1) % 3) + 1];
     }
     for (i = 0; i < RP3P_IMAGE_SIZE; ++i) p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + i] = img[i];
+    p->lip2 = 0.0;
+    for (i = 0; i < 3; ++i) { /* sum_ij (|v_i| + |v_j|)^2 (|v_i|^2 + |v_j|^2) */
+        const int k = (i + 1) % 3;
+        const double si = img[2 * i] * img[2 * i] + img[2 * i + 1] * img[2 * i + 1] + 1.0;
+        const double sk = img[2 * k] * img[2 * k] + img[2 * k + 1] * img[2 * k + 1] + 1.0;
+        const double t = sqrt(si) + sqrt(sk);
+        p->lip2 += t * t * (si + sk);
+    }
     eliminant(p->gd, e);
     p->nroots = rp3p_quartic_roots(e, p->roots);
     p->nextra = 0;
@@ -1415,33 +1424,20 @@ static int rp3p_rotation(struct rp3p_problem *p, const double lam[3], double r[9
 /* The solutions so far, normalised (lambda for unit object scale), by increasing lambda of
  * the caller's point 1; fit: the residual of eq. 12. */
 struct rp3p_solutions {
-    double lam[4][3], size2[4], fit[4];
+    double lam[4][3], size2[4], fit[4], inv2[4];
     int count;
 };
 
-/* Whether b is the same root of eq. 12 as the solution a (see same_root in
- * resection/solver.py): |b - a| <= 1 / (L |J(a)^-1|_F), within which a root of the quadratic
- * F is unique (Kantorovich; L the Lipschitz constant of J), or closer than RP3P_RESOLUTION
- * units of rounding amplified by |J(a)^-1|_F. */
-static int rp3p_same_root(const struct rp3p_problem *p, const double a[3], const double b[3])
+/* |J(lam)^-1|_F^2 for the Jacobian of eq. 12 at lam (the same-root test, see same_root in
+ * resection/solver.py): from the adjugate, whose columns are cross products of rows. */
+static double rp3p_inverse_norm2(const struct rp3p_problem *p, const double lam[3])
 {
-    const double *img = p->side + RP3P_SIDE_RESIDUAL_IN_IMAGE;
-    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE], adj[9], size2[3], lip2 = 0.0;
-    double det, inv2 = 0.0, gap2 = 0.0;
+    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE], adj[9], det, inv2 = 0.0;
     int i;
     for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
-    for (i = 0; i < 3; ++i) {
-        in[RP3P_SIDE_LAM + i] = a[i];
-        size2[i] = img[2 * i] * img[2 * i] + img[2 * i + 1] * img[2 * i + 1] + 1.0;
-        gap2 += (b[i] - a[i]) * (b[i] - a[i]);
-    }
-    for (i = 0; i < 3; ++i) {
-        const int k = (i + 1) % 3;
-        const double t = sqrt(size2[i]) + sqrt(size2[k]);
-        lip2 += t * t * (size2[i] + size2[k]);
-    }
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
     side_jacobian(in, j);
-    for (i = 0; i < 3; ++i) { /* columns of adj(J): cross products of rows */
+    for (i = 0; i < 3; ++i) {
         const double *r1 = j + 3 * ((i + 1) % 3), *r2 = j + 3 * ((i + 2) % 3);
         adj[3 * 0 + i] = r1[1] * r2[2] - r1[2] * r2[1];
         adj[3 * 1 + i] = r1[2] * r2[0] - r1[0] * r2[2];
@@ -1449,7 +1445,15 @@ static int rp3p_same_root(const struct rp3p_problem *p, const double a[3], const
     }
     det = j[0] * adj[0] + j[1] * adj[3] + j[2] * adj[6];
     for (i = 0; i < 9; ++i) inv2 += adj[i] * adj[i];
-    inv2 /= det * det; /* |J^-1|_F^2 */
+    return inv2 / (det * det);
+}
+
+/* Whether two solutions gap2 = |a - b|^2 apart are one root, inv2 = |J(a)^-1|_F^2: within
+ * 1 / (L |J(a)^-1|_F) of a root of the quadratic F it is the only one (Kantorovich; L the
+ * Lipschitz constant of J, lip2 = L^2 / 4), or closer than RP3P_RESOLUTION units of rounding
+ * amplified by |J(a)^-1|_F. */
+static int rp3p_same_root(double gap2, double inv2, double lip2)
+{
     return gap2 * 4.0 * lip2 * inv2 <= 1.0 ||
            gap2 <= RP3P_RESOLUTION * RP3P_RESOLUTION * DBL_EPSILON * DBL_EPSILON * inv2;
 }
@@ -1462,6 +1466,7 @@ static void rp3p_drop(struct rp3p_solutions *s, int pos, double rotation[4][3][3
     for (--s->count; pos < s->count; ++pos) {
         s->size2[pos] = s->size2[pos + 1];
         s->fit[pos] = s->fit[pos + 1];
+        s->inv2[pos] = s->inv2[pos + 1];
         for (i = 0; i < 3; ++i) {
             s->lam[pos][i] = s->lam[pos + 1][i];
             centre[pos][i] = centre[pos + 1][i];
@@ -1480,6 +1485,7 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
     const int key = p->first;
+    const double inv2 = rp3p_inverse_norm2(p, lam);
     double in[RP3P_SIDE_SIZE], fit;
     int i, c, pos;
     for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
@@ -1487,10 +1493,10 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
     fit = rp3p_residual(in, p->w);
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
-        const double g2 = s->lam[pos][2] - lam[2];
-        if (g0 * g0 + g1 * g1 + g2 * g2 <=
-                2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE * (size2 + s->size2[pos]) ||
-            rp3p_same_root(p, s->lam[pos], lam) || rp3p_same_root(p, lam, s->lam[pos])) {
+        const double g2 = s->lam[pos][2] - lam[2], gap2 = g0 * g0 + g1 * g1 + g2 * g2;
+        if (gap2 <= 2.0 * RP3P_DUPLICATE_TOLERANCE * RP3P_DUPLICATE_TOLERANCE *
+                        (size2 + s->size2[pos]) ||
+            rp3p_same_root(gap2, s->inv2[pos], p->lip2) || rp3p_same_root(gap2, inv2, p->lip2)) {
             if (!(fit < s->fit[pos])) return;
             rp3p_drop(s, pos--, rotation, centre);
         }
@@ -1499,6 +1505,7 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
     for (pos = s->count; pos > 0 && s->lam[pos - 1][key] > lam[key]; --pos) {
         s->size2[pos] = s->size2[pos - 1];
         s->fit[pos] = s->fit[pos - 1];
+        s->inv2[pos] = s->inv2[pos - 1];
         for (i = 0; i < 3; ++i) {
             s->lam[pos][i] = s->lam[pos - 1][i];
             centre[pos][i] = centre[pos - 1][i];
@@ -1507,6 +1514,7 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
     }
     s->size2[pos] = size2;
     s->fit[pos] = fit;
+    s->inv2[pos] = inv2;
     for (i = 0; i < 3; ++i) {
         s->lam[pos][i] = lam[i];
         centre[pos][i] = p->centroid[i] + p->scale * mean[i];
