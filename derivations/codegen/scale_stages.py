@@ -108,18 +108,11 @@ def root_name() -> str:
     return "t = lambda1^2" if ELIMINANT == "canonical" else "v = lambda3/lambda1"
 
 
-@cache
-def newton_step() -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
-    """Residual F of eq. 12 (in g, d, λ) and the Newton step J⁻¹F, J = ∂F/∂λ.
-
-    J⁻¹F = adj(J) F / det J is formed on placeholders for the entries of J and F, which are
+def _structured_step(f: sp.Matrix, jac: sp.Matrix, inputs: list[sp.Symbol]) -> sp.Matrix:
+    """J⁻¹F = adj(J) F / det J formed on placeholders for the entries of J and F, which are
     substituted afterwards (not expanded): row ij of J has only the two entries ∂F_ij/∂λ_i,
     ∂F_ij/∂λ_j, and CSE then shares them; the expanded polynomial costs about twice the
-    operations. The two forms are checked equal at exact rational points.
-    """
-    _, system = scale_system()
-    f = sp.Matrix(system)
-    jac = f.jacobian(LAMBDAS)
+    operations. The two forms are checked equal at exact rational points of ``inputs``, λ."""
     jp = sp.Matrix(3, 3, lambda r, c: sp.Symbol(f"_J{r}{c}") if jac[r, c] != 0 else 0)
     fp = sp.Matrix([sp.Symbol(f"_F{r}") for r in range(3)])
     step_p = jp.adjugate() * fp / jp.det()
@@ -128,12 +121,19 @@ def newton_step() -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
     step = step_p.xreplace(sub)
     expanded = (jac.adjugate() * f) / jac.det()
     for seed in range(2):  # the substitution is exact algebra; confirm it on exact numbers
-        point = {
-            v: sp.Rational(3 + 2 * seed + k, 7 + k) for k, v in enumerate((*GRAM_INPUTS, *LAMBDAS))
-        }
+        point = {v: sp.Rational(3 + 2 * seed + k, 7 + k) for k, v in enumerate((*inputs, *LAMBDAS))}
         if (step.xreplace(point) - expanded.xreplace(point)) != sp.zeros(3, 1):
             raise RuntimeError("structured Newton step differs from adj(J) F / det J")
-    return tuple(system), tuple(step)
+    return step
+
+
+@cache
+def newton_step() -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
+    """Residual F of eq. 12 (in g, d, λ) and the Newton step J⁻¹F, J = ∂F/∂λ
+    (:func:`_structured_step`)."""
+    _, system = scale_system()
+    f = sp.Matrix(system)
+    return tuple(system), tuple(_structured_step(f, f.jacobian(LAMBDAS), GRAM_INPUTS))
 
 
 @cache
@@ -151,25 +151,12 @@ def scale_jacobian() -> sp.Matrix:
 def side_newton_step() -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
     """Residual F of eq. 12 in eq. 11's form (:mod:`derivations.difference_form`: accurate
     where two rays are nearly parallel, where the Gram form loses ε/θ²) and the Newton step
-    J⁻¹F, formed on placeholders as in :func:`newton_step`; proved equal to eq. 12 and its
-    Jacobian by ``difference_form.proof()``, the step checked at exact rational points."""
+    J⁻¹F (:func:`_structured_step`); proved equal to eq. 12 and its Jacobian by
+    ``difference_form.proof()``."""
     if not all(difference_form.proof().values()):
         raise RuntimeError("derivations.difference_form: its proof fails")
     f = sp.Matrix(difference_form.residual())
-    jac = difference_form.jacobian()
-    jp = sp.Matrix(3, 3, lambda r, c: sp.Symbol(f"_J{r}{c}") if jac[r, c] != 0 else 0)
-    fp = sp.Matrix([sp.Symbol(f"_F{r}") for r in range(3)])
-    step_p = jp.adjugate() * fp / jp.det()
-    sub = {jp[r, c]: jac[r, c] for r in range(3) for c in range(3) if jac[r, c] != 0}
-    sub.update({fp[r]: f[r] for r in range(3)})
-    step = step_p.xreplace(sub)
-    expanded = (jac.adjugate() * f) / jac.det()
-    for seed in range(2):
-        point = {
-            v: sp.Rational(3 + 2 * seed + k, 7 + k) for k, v in enumerate((*SIDE_INPUTS, *LAMBDAS))
-        }
-        if (step.xreplace(point) - expanded.xreplace(point)) != sp.zeros(3, 1):
-            raise RuntimeError("structured Newton step differs from adj(J) F / det J")
+    step = _structured_step(f, difference_form.jacobian(), SIDE_INPUTS)
     return tuple(f), tuple(step)
 
 
