@@ -27,10 +27,17 @@ expressions come from (a test keeps this table equal to the catalogue):
                            :data:`ELIMINANT` for the measured comparison with the canonical
                            eliminant in λ1²)
 ``back_substitution``      λ1 (from the route's link), λ2 = u(v) λ1, λ3 = v λ1
-``scale_residual``         the residual of eq. 12 (convergence and validity)
+``scale_residual``         the residual of eq. 12 in Gram form — numpy only (notebook 06)
 ``fallback_scale``         λ2 from λ1 by eq. 12 for (1, 2), where u(v) is singular
-``newton_step``            J⁻¹F on eq. 12, J its λ-Jacobian (sympy ``jacobian``, adjugate)
-``scale_jacobian``         J = ∂F/∂λ of eq. 12: the null directions of the second-root start
+``newton_step``            J⁻¹F on eq. 12 in Gram form (sympy ``jacobian``, adjugate) — numpy
+                           only (notebook 06)
+``scale_jacobian``         J = ∂F/∂λ of eq. 12 in Gram form — numpy only
+``side_residual``          the residual of eq. 12 in eq. 11's form, |λ_i Δv_ij + (λ_i − λ_j)
+                           v_j|² − D_ij (``difference_form.residual``): accurate for nearly
+                           parallel rays; convergence and validity
+``side_newton_step``       J⁻¹F on eq. 12 in eq. 11's form (adjugate)
+``side_jacobian``          J = ∂F/∂λ in eq. 11's form: the null directions of the second-root
+                           start and the same-root test
 ``object_dual_basis``      B⁻¹ for B = [D1 D2 D1×D2] of two object sides of eq. 7
                            (``alignment.dual_basis``), once per problem
 ``alignment``              R = Σ_k m_k d_kᵀ from eq. 6 for known λ (``alignment.rotation``)
