@@ -10,8 +10,8 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
     """Arithmetic operations (sympy.count_ops after CSE) of the generated kernels.
 
     ``P3P, one triple``: scale_system + eliminant + object_dual_basis once, then per real
-    root (up to four, all four counted) back_substitution + one scale_residual + one
-    newton_step + alignment + orthonormalisation + mean_centre (the C solver's kernels) —
+    root (up to four, all four counted) back_substitution + one side_residual + one
+    side_newton_step + alignment + orthonormalisation + mean_centre (the C solver's kernels) —
     the quartic root finder and the other validity checks are hand-written and not counted,
     and the solver takes further Newton steps where a root's residual demands it, so this is
     a lower bound.
@@ -29,8 +29,8 @@ def operation_counts(n: int, iterations: float, triples: int = 4) -> dict[str, f
         k[name]
         for name in (
             "back_substitution",
-            "scale_residual",
-            "newton_step",
+            "side_residual",
+            "side_newton_step",
             "alignment",
             "orthonormalisation",
             "mean_centre",
