@@ -745,10 +745,9 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
                          double scales[4][3])
 {
     struct rp3p_problem p;
-    struct rp3p_solutions s;
+    struct rp3p_solutions s = {0};
     double im[3][2], ob[3][3];
     int i, j;
-    s.count = 0;
     rp3p_reorder(image, object, im, ob, p.perm);
     if (!rp3p_normalise((const double(*)[2])im, (const double(*)[3])ob, camera_constant, &p))
         return 0;
