@@ -29,15 +29,15 @@ _ORDINAL = (
 )
 #: (name, pattern): each match is a finding.
 RULES: tuple[tuple[str, re.Pattern[str]], ...] = (
-    # "issue 6", "(issue 8)", "issues 6 and 8", "Issue #12", "PR 3", "pull request #4"
+    # a tracker word followed by a number (see tests/data/history_phrases.txt)
     ("tracker number", re.compile(r"\b(?:issues?|PRs?|pull requests?|tickets?)\s*#?\d+", re.I)),
     # "#12" standing alone: not "#include", not "#fff"/"#1f77b4" or a quoted "#123" colour,
     # not a URL fragment ("page#12") or a Markdown heading ("# 1.")
     ("tracker number", re.compile(r"(?<![\w&/#\"'=:])#\d{1,5}\b(?![\w.-])")),
-    # "the fourth session", "third round", "in an earlier session", "this session"
+    # an ordinal or "this"/"earlier" before the word for a stage of the work
     ("stage of the work", re.compile(rf"\b{_ORDINAL}\s+(?:sessions?|rounds? of work)\b", re.I)),
     ("stage of the work", re.compile(r"\bsessions?\b(?! ?(?:state|cookie|id|token))", re.I)),
-    # the task description: "the brief", "per the brief", "brief says"
+    # the task description named as such
     ("task description", re.compile(r"\b(?:the|this|our|per|in|from) brief\b(?! \w+ly\b)", re.I)),
     ("task description", re.compile(r"\bbrief (?:says|asks|requires|wants)\b", re.I)),
     # an explicit commit reference, whether or not the object exists here
@@ -145,23 +145,11 @@ def _head_abbrev() -> str:
     ).stdout.strip()  # fmt: skip
 
 
-@pytest.mark.parametrize(
-    "text",
-    [
-        "fixed in issue 6",
-        "the batch solver (Issue #8)",
-        "see issues 6 and 8",
-        "closes #12",
-        "as PR 31 did",
-        "what the fourth session measured",
-        "in the third session",
-        "the 3rd round of work",
-        "done in an earlier session",
-        "as the brief asks",
-        "brief says so",
-        "introduced by commit 0123abc",
-    ],
-)
+#: One phrase a line that each rule must find (kept in tests/data, which the rules skip).
+PHRASES = (ROOT / "tests" / "data" / "history_phrases.txt").read_text(encoding="utf-8").splitlines()
+
+
+@pytest.mark.parametrize("text", PHRASES)
 def test_each_rule_finds_its_kind(text: str) -> None:
     assert findings(iter([("x", text)])), text
 
