@@ -4,6 +4,9 @@
     python .ci/notebooks.py notebooks/*.ipynb                                # strip only
     python .ci/notebooks.py --check notebooks/*.ipynb                        # report, exit 1
 
+Every mode also reports stray outputs (text on stderr, paths of this machine): they need a
+fix in the code or the cell, not a strip.
+
 Volatile is what changes on every run although the lesson did not: the execution timestamps
 Jupyter writes into each cell's metadata (``execution``, ``ExecuteTime``), and any other
 metadata string that holds a date and time. Outputs and execution counts are kept: nbval
@@ -24,6 +27,8 @@ VOLATILE_CELL_KEYS = ("execution", "ExecuteTime", "papermill")
 #: notebook metadata keys of the same kind
 VOLATILE_NOTEBOOK_KEYS = ("papermill", "widgets")
 TIMESTAMP = re.compile(r"\d{4}-\d\d-\d\d[T ]\d\d:\d\d")
+#: an absolute path of the machine that ran the notebook (a warning's file name, a temp dir)
+MACHINE_PATH = re.compile(r"(?<![\w.])/(?:home|tmp|work|check|root|Users|private|var)/[\w./-]+")
 #: a cell may run this long before the execution is abandoned (seconds)
 CELL_TIMEOUT = 1200
 
@@ -51,6 +56,24 @@ def volatile_metadata(nb: dict[str, Any]) -> list[str]:
         found += [f"cell {n}: {p}" for p in _timestamps(rest, "metadata")]
         for o, out in enumerate(cell.get("outputs", []), 1):
             found += [f"cell {n}: {p}" for p in _timestamps(out.get("metadata", {}), f"output {o}")]
+    return list(dict.fromkeys(found))
+
+
+def stray_outputs(nb: dict[str, Any]) -> list[str]:
+    """Outputs no lesson means to show: text on stderr (a warning that slipped through, which
+    names the file of the machine that ran it) and absolute paths of that machine. Both differ
+    between machines, so nbval would fail on a clean clone elsewhere."""
+    found = []
+    for n, cell in enumerate(nb["cells"], 1):
+        for o, out in enumerate(cell.get("outputs", []), 1):
+            if out.get("output_type") == "stream" and out.get("name") == "stderr":
+                found.append(f"cell {n}: output {o}: text on stderr")
+            text = out.get("text", "")
+            for value in out.get("data", {}).values():
+                text += value if isinstance(value, str) else "".join(value)
+            text = text if isinstance(text, str) else "".join(text)
+            if MACHINE_PATH.search(text):
+                found.append(f"cell {n}: output {o}: a path of this machine")
     return list(dict.fromkeys(found))
 
 
@@ -92,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.execute:
             execute(path)
         nb = nbformat.read(path, as_version=4)
+        for where in stray_outputs(nb):  # needs a fix in the code or the cell, then a re-run
+            print(f"{path}: {where}", file=sys.stderr)
+            status = 1
         if args.check:
             for where in volatile_metadata(nb):
                 print(f"{path}: {where}", file=sys.stderr)

@@ -585,6 +585,49 @@ def test_pose_with_a_point_at_the_centre_is_reported(backend) -> None:
     assert any(np.linalg.norm(p.centre - c) < 1e-9 for p in poses)
 
 
+def _near_centre_batch(rng: np.random.Generator, n: int, ratio_exponent: float):
+    """n random poses, point k = n mod 3 at λ_k = 10^ratio_exponent · λ_max."""
+    rot = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    image = rng.uniform(-0.4, 0.4, (n, 3, 2))
+    lam = rng.uniform(2.0, 10.0, (n, 3))
+    k = np.arange(n) % 3
+    lam[np.arange(n), k] = 10.0**ratio_exponent * lam.max(axis=1)
+    rays = np.concatenate([image, -np.ones((n, 3, 1))], axis=-1)
+    centre = rng.uniform(-5.0, 5.0, (n, 3))
+    objects = centre[:, None, :] + lam[..., None] * np.einsum("nij,nkj->nki", rot, rays)
+    return image, objects, centre, k
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_batch_reports_each_pose_with_a_point_at_the_centre(backend) -> None:
+    # below MIN_SCALE_RATIO the true pose is dropped and flagged, for the point it concerns;
+    # well above it the pose is returned and nothing is flagged
+    rng = np.random.default_rng(11)
+    image, objects, centre, k = _near_centre_batch(rng, 60, -9.5)
+    res = resection.p3p_batch(image, objects, 1.0, backend=backend)
+    assert res.point_at_centre.shape == (60, 3)
+    assert (res.point_at_centre == (np.arange(3) == k[:, None])).all()
+    gap = np.linalg.norm(res.centre - centre[:, None, :], axis=-1)
+    assert not (res.valid & (gap < 1e-6)).any()
+    image, objects, centre, k = _near_centre_batch(rng, 60, -3.0)
+    res = resection.p3p_batch(image, objects, 1.0, backend=backend)
+    assert not res.point_at_centre.any()
+    gap = np.linalg.norm(res.centre - centre[:, None, :], axis=-1)
+    assert (res.valid & (gap < 1e-6 * np.abs(objects).max())).any(axis=1).all()
+
+
+def test_batch_and_single_report_the_same_dropped_poses() -> None:
+    rng = np.random.default_rng(12)
+    image, objects, _, _ = _near_centre_batch(rng, 30, -8.0)
+    flags = resection.p3p_batch(image, objects, 1.0).point_at_centre
+    for n in range(30):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", _validation.PointAtCentreWarning)
+            resection.p3p(image[n], objects[n], 1.0)
+        said = {int(str(w.message).split("point ")[1][0]) - 1 for w in caught}
+        assert said == set(np.nonzero(flags[n])[0]), n
+
+
 def test_ordinary_problems_do_not_warn() -> None:
     rng = np.random.default_rng(3)
     with warnings.catch_warnings():
@@ -594,6 +637,10 @@ def test_ordinary_problems_do_not_warn() -> None:
             lam = rng.uniform(0.1, 10.0, 3)
             objects = lam[:, None] * np.column_stack([image, -np.ones(3)])
             resection.p3p(image, objects, 1.0)
+    image = rng.uniform(-0.5, 0.5, (3000, 3, 2))
+    lam = rng.uniform(0.1, 10.0, (3000, 3))
+    objects = lam[..., None] * np.concatenate([image, -np.ones((3000, 3, 1))], axis=-1)
+    assert not resection.p3p_batch(image, objects, 1.0).point_at_centre.any()
 
 
 def test_cli_prints_the_warning(tmp_path: Path) -> None:

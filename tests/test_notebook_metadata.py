@@ -81,3 +81,30 @@ def test_execute_writes_outputs_without_timestamps(tmp_path: Path) -> None:
     assert "".join(done["cells"][0]["outputs"][0]["text"]) == "42\n"
     assert done["cells"][0]["metadata"] == {"tags": ["hide-input"]}
     assert notebooks.volatile_metadata(done) == []
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_committed_notebook_shows_no_stray_output(path: Path) -> None:
+    found = notebooks.stray_outputs(json.loads(path.read_text(encoding="utf-8")))
+    assert not found, f"{path.name}: fix the cause, then re-execute it\n" + "\n".join(found)
+
+
+@pytest.mark.parametrize(
+    ("output", "expected"),
+    [
+        ({"output_type": "stream", "name": "stderr", "text": "x: RuntimeWarning"}, "stderr"),
+        ({"output_type": "stream", "name": "stdout", "text": "in /tmp/abc/x.c"}, "path"),
+        (
+            {"output_type": "execute_result", "data": {"text/plain": ["'/home/u/f.py'"]}},
+            "path",
+        ),
+        ({"output_type": "stream", "name": "stdout", "text": "ratio 1/tmp 0.5 a/work/b"}, None),
+    ],
+)
+def test_stray_outputs_are_found(output: dict, expected: str | None) -> None:
+    nb = {"metadata": {}, "cells": [{"cell_type": "code", "outputs": [output], "source": ""}]}
+    found = notebooks.stray_outputs(nb)
+    if expected is None:
+        assert found == []
+    else:
+        assert len(found) == 1 and expected in found[0], found

@@ -455,40 +455,78 @@ class PointAtCentreWarning(UserWarning):
     returned (its λ_min/λ_max is below ``MIN_SCALE_RATIO``)."""
 
 
-def _angle(a: Array, b: Array) -> float:
-    """The angle between vectors a and b (atan2 of |a × b| and a·b, pre-scaled)."""
-    a = a / np.abs(a).max()
-    b = b / np.abs(b).max()
-    return math.atan2(float(_norm(np.cross(a, b))), float(a @ b))
+def _scaled(v: Array) -> tuple[list[Array], Array]:
+    """Components of the vectors v (..., 3) divided by their largest magnitude, and that
+    magnitude (component arithmetic: numpy's reductions over an axis of 3 are slow)."""
+    big = np.maximum(np.maximum(np.abs(v[..., 0]), np.abs(v[..., 1])), np.abs(v[..., 2]))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = 1.0 / np.where(big > 0, big, 1.0)
+    return [v[..., c] * inv for c in range(3)], big
+
+
+def _length(u: list[Array], big: Array) -> Array:
+    return big * np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+
+
+def _angles(a: list[Array], b: list[Array]) -> Array:
+    """The angles between vectors with components a and b: atan2 of |a × b| and a·b."""
+    cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    return np.arctan2(_length(cross, 1.0), a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+
+
+def points_at_centre(
+    image: Array, objects: Array, z: Array, ratio: float, scales: Array, valid: Array
+) -> NDArray[np.bool_]:
+    """(N, 3): problem n (reduced image (N, 3, 2), objects (N, 3, 3), z (N,)) has a pose with
+    point k within ``ratio`` of the projection centre that is not among its solutions
+    (``scales`` (N, m, 3) where ``valid`` (N, m)).
+
+    Such a pose has X0 ≈ X_k; then the angle at X_k between the other two object points
+    equals the angle θ_ij between their rays (eq. 1 at X0 = X_k). Moving X0 by ε·D changes
+    that angle by at most about 2ε·D/r (r the shorter side at X_k), so the pose exists
+    within ``ratio`` when the two angles agree to that — unless a returned solution already
+    has point k close to the centre (λ_k/λ_max ≤ 10⁴ ``ratio``), which is then the pose
+    found. A tolerance of 10⁻² or more (point k nearly on another) is no test: not flagged."""
+    rays = [
+        _scaled(np.stack([image[:, i, 0] / z, image[:, i, 1] / z, -np.ones(len(z))], -1))
+        for i in range(3)
+    ]
+    size = [_length(*ray) for ray in rays]
+    spread = np.maximum(np.maximum(*size[:2]), size[2]) / np.minimum(np.minimum(*size[:2]), size[2])
+    lam_max = np.maximum(np.maximum(scales[..., 0], scales[..., 1]), scales[..., 2])
+    found = np.zeros(image.shape[:2], dtype=bool)
+    for k in range(3):
+        i, j = (m for m in range(3) if m != k)
+        side_i = _scaled(objects[:, i] - objects[:, k])  # (pre-scaled: no overflow at 1e300)
+        side_j = _scaled(objects[:, j] - objects[:, k])
+        r_i, r_j = _length(*side_i), _length(*side_j)
+        close = valid & (scales[..., k] <= 1e4 * ratio * lam_max)
+        gap = np.abs(_angles(side_i[0], side_j[0]) - _angles(rays[i][0], rays[j][0]))
+        with np.errstate(all="ignore"):
+            tol = 4.0 * ratio * spread * (np.maximum(r_i, r_j) / np.minimum(r_i, r_j))
+        found[:, k] = (np.minimum(r_i, r_j) > 0) & ~close.any(axis=1) & (gap <= tol) & (tol < 1e-2)
+    return found
 
 
 def warn_point_at_centre(
     image: Array, objects: Array, z: float, ratio: float, scales: Array
 ) -> None:
     """Warn (:class:`PointAtCentreWarning`) where the three-point problem (reduced image
-    (3, 2), objects (3, 3)) has a pose with a point within ``ratio`` of the projection centre.
-
-    Such a pose has X0 ≈ X_k; then the angle at X_k between the other two object points
-    equals the angle θ_ij between their rays (eq. 1 at X0 = X_k). Moving X0 by ε·D changes
-    that angle by at most about 2ε·D/r (r the shorter side at X_k), so the pose exists
-    within ``ratio`` when the two angles agree to that — unless a returned solution
-    (``scales`` (m, 3)) already has point k close to the centre (λ_k/λ_max ≤ 10⁴ ``ratio``),
-    which is then the pose found."""
-    rays = np.column_stack([image / z, -np.ones(3)])
-    size = _norm(rays)
-    for k in range(3):
-        i, j = (m for m in range(3) if m != k)
-        sides = objects[[i, j]] - objects[k]
-        r = _norm(sides)  # (pre-scaled: no overflow at 1e300)
-        if not r.min() > 0 or any(s[k] <= 1e4 * ratio * max(s) for s in scales):
-            continue
-        gap = abs(_angle(sides[0], sides[1]) - _angle(rays[i], rays[j]))
-        with np.errstate(all="ignore"):
-            tol = 4.0 * ratio * (size.max() / size.min()) * (r.max() / r.min())
-        if gap <= tol < 1e-2:  # (a larger tolerance: point k nearly on another, no test)
-            warnings.warn(
-                f"object_points: a pose with point {k + 1} within MIN_SCALE_RATIO = {ratio:g} "
-                f"of the projection centre exists (λ{k + 1}/λ_max below it) and is not returned",
-                PointAtCentreWarning,
-                stacklevel=3,
-            )
+    (3, 2), objects (3, 3)) with solutions ``scales`` (m, 3) has a pose with a point within
+    ``ratio`` of the projection centre that is not returned (:func:`points_at_centre`)."""
+    scales = np.asarray(scales, dtype=float).reshape(1, -1, 3)
+    found = points_at_centre(
+        image[None],
+        objects[None],
+        np.array([z], dtype=float),
+        ratio,
+        scales,
+        np.ones(scales.shape[:2], dtype=bool),
+    )
+    for k in np.nonzero(found[0])[0]:
+        warnings.warn(
+            f"object_points: a pose with point {k + 1} within MIN_SCALE_RATIO = {ratio:g} "
+            f"of the projection centre exists (λ{k + 1}/λ_max below it) and is not returned",
+            PointAtCentreWarning,
+            stacklevel=3,
+        )

@@ -83,7 +83,9 @@ divided by |v_1|).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -138,12 +140,29 @@ class P3PBatch:
 
     ``rotation`` (N, 4, 3, 3), ``centre`` (N, 4, 3), ``scales`` (N, 4, 3), ``valid`` (N, 4).
     Valid solutions come first in each row, by increasing λ1; invalid slots hold zeros.
+    :attr:`point_at_centre` reports the poses not returned because a point is at the centre.
     """
 
     rotation: Array
     centre: Array
     scales: Array
     valid: NDArray[np.bool_]
+    #: the reduced image points, object points and camera constants solved (from p3p_batch)
+    problem: tuple[Array, Array, Array] | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def point_at_centre(self) -> NDArray[np.bool_] | None:
+        """(N, 3) for a batch from :func:`p3p_batch` (else ``None``; computed on first
+        access): problem n has a pose with point k within ``MIN_SCALE_RATIO`` of the
+        projection centre (λ_k/λ_max below it), which is not among its solutions —
+        :func:`resection.p3p` warns with ``PointAtCentreWarning`` instead."""
+        if self.problem is None:
+            return None
+        image, objects, z = self.problem
+        found = _validation.points_at_centre(
+            image, objects, z, MIN_SCALE_RATIO, self.scales, self.valid
+        )
+        return found & ~degenerate(image, objects, z)[:, None]
 
     @property
     def count(self) -> NDArray[np.int64]:
@@ -839,7 +858,10 @@ def same_root(lam: Array, data: list[Array]) -> NDArray[np.bool_]:
         axis=-1,
     )  # columns of adj(J)
     det = np.sum(rows[0] * adj[..., 0], axis=-1)
-    inv_f2 = np.sum(adj * adj, axis=(-1, -2)) / (det * det)  # ‖J⁻¹‖_F²
+    # As in the C driver: an empty slot (NaN) gives NaN, which compares false (no merge); a
+    # singular J gives ∞ (a root that float64 cannot resolve).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_f2 = np.sum(adj * adj, axis=(-1, -2)) / (det * det)  # ‖J⁻¹‖_F²
     gap = lam[:, None, :, :] - lam[:, :, None, :]  # [a, b] = λ_b − λ_a
     gap2 = np.sum(gap * gap, axis=-1)
     certain = gap2 * (4.0 * lip2)[..., None] * inv_f2[:, :, None] <= 1.0
@@ -936,9 +958,12 @@ def p3p_batch(
     bad = degenerate(reduced, objects, z)
     if bad.any():  # refused by p3p: no valid solution here
         res.valid[bad] = False
-        for field in (res.rotation, res.centre, res.scales):
-            field[bad] = 0.0
-    return _validation.screened(res, reduced, objects, z)
+        for values in (res.rotation, res.centre, res.scales):
+            values[bad] = 0.0
+    res = _validation.screened(res, reduced, objects, z)
+    # a private copy for point_at_centre, computed when asked for (the caller may overwrite
+    # its arrays before asking)
+    return dataclasses.replace(res, problem=(reduced.copy(), objects.copy(), z.copy()))
 
 
 def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
@@ -966,9 +991,10 @@ def degenerate(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
     points, collinear object points, numerically parallel rays. ``p3p_batch`` gives them no
     valid solution, so the two entry points agree on every degenerate input."""
     bad = np.zeros(image.shape[0], dtype=bool)
-    for i, j in PAIRS:
-        bad |= np.all(image[:, i] == image[:, j], axis=-1)
-        bad |= np.all(objects[:, i] == objects[:, j], axis=-1)
+    for i, j in PAIRS:  # (component arithmetic: numpy's reductions over 2 or 3 are slow)
+        bad |= (image[:, i, 0] == image[:, j, 0]) & (image[:, i, 1] == image[:, j, 1])
+        same = objects[:, i] == objects[:, j]
+        bad |= same[:, 0] & same[:, 1] & same[:, 2]
     with np.errstate(all="ignore"):
         d = [_unit_rows(objects[:, k] - objects[:, 0]) for k in (1, 2)]
         bad |= ~(_sine_rows(d[0], d[1]) > 1e-12)
@@ -981,8 +1007,9 @@ def degenerate(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
 
 def _unit_rows(v: Array) -> Array:
     """:func:`_unit_floats` of each row of v (N, 3)."""
-    big = np.abs(v).max(axis=-1, keepdims=True)
-    v = v / big
+    a = np.abs(v)
+    big = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
+    v = v / big[:, None]
     norm = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
     return v / norm[:, None]
 
