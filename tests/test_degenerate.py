@@ -17,6 +17,7 @@ from helpers import BACKWARD_CASES, BASE_DEPTH, HALF_TURNS, reprojection_angles,
 
 import resection
 from resection import c_export, cli, rotations, solver
+from resection.condition import CONDITION_LIMIT, condition
 from resection.pose import Pose
 
 #: every test here runs on both P3P backends (tests/conftest.py)
@@ -546,6 +547,28 @@ def test_on_danger_cylinder_true_pose_found() -> None:
     )
     # a double root: the data determine the pose to O(√eps) only (measured 3.4e-7)
     assert err < 1e-6
+
+
+def test_condition_is_finite_and_capped_where_the_pose_is_undetermined() -> None:
+    # exactly singular Jacobians: centre on the danger cylinder (object points on a circle in
+    # Z = 0, centre above the circle), and collinear object points; then finite poses near it
+    t = np.array([0.3, 2.1, 4.0])
+    circle = np.column_stack([np.cos(t), np.sin(t), np.zeros(3)])
+    line = np.outer([0.0, 1.0, 2.5], [1.0, 0.5, 0.0]) + [0.0, 0.0, 0.0]
+    for objects in (circle, line):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            got = condition(np.eye(3), np.array([1.0, 0.0, 3.0]), objects, 1.0)
+        assert got == CONDITION_LIMIT
+    image, objects, _, _ = cylinder_problem(0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        conds = [q.condition for q in resection.p3p(image, objects, 1.0)]
+    assert all(np.isfinite(c) and 1.0 <= c <= CONDITION_LIMIT for c in conds)
+    assert max(conds) > 1e6  # the double root: ill-conditioned, reported as such
+    near = [max(q.condition for q in resection.p3p(*cylinder_problem(d)[:2], 1.0))
+            for d in (1e-2, 1e-4)]  # fmt: skip
+    assert CONDITION_LIMIT > near[1] > near[0] > 1.0  # grows towards the cylinder
 
 
 # --------------------------------------------------------------- 180° rotations

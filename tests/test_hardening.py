@@ -122,7 +122,7 @@ def test_p3p_and_p3p_batch_agree_on_any_spread(exps, shift, seed) -> None:
         assert batch.count[0] == 0
     else:
         assert _finite(poses) and batch.count[0] == len(poses)
-        assert all(np.isfinite(p.condition) or p.condition == np.inf for p in poses)
+        assert all(np.isfinite(p.condition) for p in poses)
 
 
 @pytest.mark.parametrize("z", [1e300, 1e-300, 2.0**-1000])

@@ -31,8 +31,8 @@ A table by default; with ``--json`` one JSON object (see :func:`solution_json`):
 "principal_point", "solutions": [...]}``. Each solution has ``centre`` [X0, Y0, Z0],
 ``opk_degrees`` [ω, φ, κ], ``cayley`` [a, b, c] or ``null`` (undefined within 1e-6 rad of a
 half turn), ``rotation`` (3×3, rows), ``scales`` (λ per point, file order) and ``condition``
-(``Pose.condition``: first-order error amplification, ``null`` if not available or
-infinite, i.e. exactly on the danger cylinder). ``resect`` solutions also have
+(``Pose.condition``: first-order error amplification, at most 1/ε; ``null`` if not
+available). ``resect`` solutions also have
 ``residuals`` [{"id", "vx", "vy"}] (observed − computed image coordinates), ``sigma0``,
 ``standard_deviations`` {"centre": [σX0, σY0, σZ0], "opk_degrees": [σω, σφ, σκ]} (from
 resect's covariance, σ0² (AᵀA)⁻¹), ``iterations`` and ``converged``. Every number is finite

@@ -13,6 +13,11 @@ from resection._generated.classical import collinearity
 
 Array = NDArray[np.float64]
 
+#: The largest condition reported: 1/ε of float64. A relative error of one rounding moves a
+#: pose this ill-conditioned by 100 %, so the data do not determine it; an exactly singular
+#: Jacobian (on the danger cylinder, collinear object points) reports this value, not ∞.
+CONDITION_LIMIT = 1.0 / np.finfo(float).eps
+
 
 def condition(rotation: Array, centre: Array, objects: Array, z: float) -> float:
     """1/σ_min(J) at the pose (R, X0): J (6×6) holds the derivatives of the image tangents
@@ -21,8 +26,9 @@ def condition(rotation: Array, centre: Array, objects: Array, z: float) -> float
     camera frame, where the ω-φ-κ increments at zero are the rotation increments).
 
     To first order a relative perturbation η of the data moves the pose by ``condition · η``
-    (max |ΔR|, |ΔX0|/d). ``inf`` where J is singular: on the danger cylinder (where two
-    solutions merge, a double root of eq. 12) and for collinear object points.
+    (max |ΔR|, |ΔX0|/d). At most :data:`CONDITION_LIMIT` (1/ε), which it is where J is
+    singular to working precision: on the danger cylinder (a double root of eq. 12) and for
+    collinear object points.
     """
     local = (objects - centre) @ rotation
     local = local / np.abs(local).max()  # J is scale-invariant; no overflow at 1e200
@@ -30,9 +36,12 @@ def condition(rotation: Array, centre: Array, objects: Array, z: float) -> float
     d = float(np.mean(np.linalg.norm(local, axis=1)))
     j[:, :3] *= d
     if not np.all(np.isfinite(j)):
-        return float("inf")
-    smallest = float(np.linalg.svd(j, compute_uv=False)[-1])
-    return 1.0 / smallest if smallest > 0 else float("inf")
+        return CONDITION_LIMIT
+    sigma = np.linalg.svd(j, compute_uv=False)
+    # relative to σ_max: J's own rounding (ε σ_max) bounds how small σ_min can be resolved
+    if not sigma[-1] > sigma[0] / CONDITION_LIMIT:
+        return CONDITION_LIMIT
+    return min(1.0 / float(sigma[-1]), CONDITION_LIMIT)
 
 
 def _design_at_zero(local: Array, z: float) -> Array:

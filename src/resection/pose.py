@@ -73,7 +73,8 @@ class Pose:
     data (η ≈ 1e-16 × (1 + coordinate offset / range)) the pose is recoverable to 1e-9 when
     ``condition · η ≤ 1e-9``. About 1–10 for a well-spread view; it grows without bound
     towards the danger cylinder (two solutions merging) and collinear object points, where
-    the pose is not determined by the data (``inf`` exactly there).
+    the pose is not determined by the data (there it is capped at
+    :data:`resection.condition.CONDITION_LIMIT` = 1/ε: always finite).
     """
 
     rotation: Array
