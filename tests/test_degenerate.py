@@ -554,7 +554,7 @@ def test_condition_is_finite_and_capped_where_the_pose_is_undetermined() -> None
     # Z = 0, centre above the circle), and collinear object points; then finite poses near it
     t = np.array([0.3, 2.1, 4.0])
     circle = np.column_stack([np.cos(t), np.sin(t), np.zeros(3)])
-    line = np.outer([0.0, 1.0, 2.5], [1.0, 0.5, 0.0]) + [0.0, 0.0, 0.0]
+    line = np.outer([0.0, 1.0, 2.5], [1.0, 0.5, 0.0])
     for objects in (circle, line):
         with warnings.catch_warnings():
             warnings.simplefilter("error")

@@ -107,8 +107,18 @@ def test_p3p_and_p3p_batch_agree_on_any_spread(exps, shift, seed) -> None:
     rng = np.random.default_rng(seed)
     s_obj, s_z, s_img = (10.0**e for e in exps)
     image = rng.uniform(-1, 1, (3, 2)) * s_img
-    objects = (rng.uniform(-1, 1, (3, 3)) + shift) * s_obj
     z = s_z
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (subnormal inputs: numpy may warn on the way)
+        objects = (rng.uniform(-1, 1, (3, 3)) + shift) * s_obj
+    if not np.isfinite(objects).all():  # (the spread overflowed here): refused by both
+        for solve, args in (
+            (resection.p3p, (image, objects)),
+            (resection.p3p_batch, (image[None], objects[None])),
+        ):
+            with pytest.raises(ValueError, match=r"^object_points: contains non-finite"):
+                solve(*args, z)
+        return
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # (subnormal inputs: numpy may warn on the way)
         try:
