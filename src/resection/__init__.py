@@ -46,3 +46,7 @@ __all__ += ["Resection", "resect", "resect_classical"]
 from resection.camera import Camera  # noqa: E402  (pixel intrinsics, distortion)
 
 __all__ += ["Camera"]
+from resection._validation import PointAtCentreWarning  # noqa: E402
+from resection.solver import MIN_SCALE_RATIO  # noqa: E402  (see P3PBatch.point_at_centre)
+
+__all__ += ["MIN_SCALE_RATIO", "PointAtCentreWarning"]
