@@ -1,11 +1,15 @@
-"""Compiled backend only (metadata lives in pyproject.toml): ``resection._p3p_c``.
+"""Compiled backends only (metadata lives in pyproject.toml): ``resection._p3p_c`` and
+``resection._refine_c``.
 
-The CPython extension is the hand-written loop ``src/resection/_p3p_ext.c`` around the
+``resection._p3p_c`` is the hand-written loop ``src/resection/_p3p_ext.c`` around the
 generated C99 solver ``src/resection/_generated/c/resection_p3p.c`` (compiled as a source,
-never copied). ``optional=True``: without a C compiler the install still succeeds and
-``resection.compiled.available()`` says why the numpy path is used. The SHA-256 of the
+never copied); ``resection._refine_c`` is the hand-written Gauss–Newton driver
+``src/resection/_refine_ext.c`` around the generated header
+``src/resection/_generated/c/resection_collinearity.h``. ``optional=True``: without a C
+compiler the install still succeeds and ``resection.compiled.available()`` (and
+``resection.compiled_refine.available()``) say why the numpy path is used. The SHA-256 of the
 generated source is compiled in (``SOURCE_DIGEST``) so that a build older than the source
-is refused at import (see ``resection.compiled``).
+is refused at import (see ``resection.compiled`` and ``resection.compiled_refine``).
 
 Paths and flags come from the generated ``src/resection/_generated/build.py`` (run by path:
 no numpy needed here), the one place they are defined; see the reasons given there.
@@ -25,6 +29,8 @@ PACKAGE = "src/resection/_generated"
 BUILD = runpy.run_path(str(Path(__file__).parent / PACKAGE / "build.py"))
 GENERATED = f"{PACKAGE}/{BUILD['SOURCE']}"
 DIGEST = hashlib.sha256((Path(__file__).parent / GENERATED).read_bytes()).hexdigest()
+REFINE = Path(__file__).parent / PACKAGE / BUILD["REFINE_HEADER"]
+REFINE_DIGEST = hashlib.sha256(REFINE.read_bytes()).hexdigest()
 
 
 class BuildExt(build_ext):
@@ -50,7 +56,15 @@ setup(
             # (no shell/command-line quoting of '"' on any platform)
             define_macros=[("RESECTION_P3P_SOURCE_DIGEST", DIGEST)],
             optional=True,
-        )
+        ),
+        # the refinement of resect: hand-written driver, generated kernels (a header)
+        Extension(
+            "resection._refine_c",
+            sources=["src/resection/_refine_ext.c"],
+            include_dirs=[f"{PACKAGE}/{BUILD['C_DIR']}"],
+            define_macros=[("RESECTION_REFINE_SOURCE_DIGEST", REFINE_DIGEST)],
+            optional=True,
+        ),
     ],
     cmdclass={"build_ext": BuildExt},
 )

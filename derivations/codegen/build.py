@@ -13,6 +13,10 @@ SETTINGS: dict[str, tuple[object, str]] = {
     "C_DIR": ("c", "Directory of the C export, relative to this package."),
     "SOURCE": ("c/resection_p3p.c", "The C99 solver (driver and kernels), relative."),
     "HEADER": ("c/resection_p3p.h", "Its public header, relative."),
+    "REFINE_HEADER": (
+        "c/resection_collinearity.h",
+        "The collinearity kernels in C99 (the compiled refinement of resect), relative.",
+    ),
     "STRICT_CFLAGS": (
         ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic"),
         "Flags the export must compile with cleanly (no warning; tested with -Werror too).",

@@ -11,8 +11,13 @@ has proved that allowed. Reduced inputs keep the kernel accurate at UTM-sized co
 derived expressions contain expanded terms like X sin φ − X0 sin φ). The angles enter through
 their sines and cosines.
 
+The same kernel, with the rotation R_X(ω) R_Y(φ) R_Z(κ) itself (``opk_rotation``, from
+:func:`derivations.classical.opk_rotation`), is printed in C99 as the header
+``_generated/c/resection_collinearity.h`` (``static`` functions and their layouts, as in the
+P3P export) for the compiled refinement of ``resection.resect`` (``src/resection/_refine_ext.c``).
+
 The printer, CSE, banner and formatting are those of the P3P kernels (imported, not copied).
-:func:`outputs` maps the target path to its full text.
+:func:`outputs` maps each target path to its full text.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from pathlib import Path
 from derivations import classical as cl
 from derivations import symbols as s
 from derivations.codegen.banner import banner
+from derivations.codegen.c_backend import c_kernel
 from derivations.codegen.kernel import Kernel
 from derivations.codegen.names import GENERATED
 from derivations.codegen.numpy_backend import numpy_function
@@ -30,6 +36,7 @@ from derivations.codegen.printers import NumpyPrinter, ruff_format
 from derivations.exact import is_zero
 
 TARGET = GENERATED / "classical.py"
+TARGET_C = GENERATED / "c" / "resection_collinearity.h"
 GENERATOR = "derivations.codegen.classical"
 
 #: Kernel input order: reduced object point X − X0, camera constant, cosines, sines.
@@ -60,6 +67,36 @@ def kernel() -> Kernel:
     )
 
 
+@cache
+def rotation_kernel() -> Kernel:
+    """The ``opk_rotation`` kernel: R = R_X(omega) R_Y(phi) R_Z(kappa), row-major, from the
+    angles' cosines and sines."""
+    r = cl.opk_rotation()
+    outputs = [
+        (f"r{i + 1}{j + 1}", cl.to_trig_symbols(r[i, j])) for i in range(3) for j in range(3)
+    ]
+    return Kernel(
+        "opk_rotation",
+        "Rotation matrix R_X(omega) R_Y(phi) R_Z(kappa), row-major",
+        "derivations.classical.opk_rotation (image -> object as in eq. 1)",
+        INPUTS[4:],
+        tuple(outputs),
+    )
+
+
+def c_source() -> str:
+    """The text of ``resection_collinearity.h``: both kernels as static C99 functions."""
+    sources = (
+        "Source: eq. 1 of Zavoti's paper with R = R_X(omega) R_Y(phi) R_Z(kappa)",
+        "(image -> object); derivations.classical.",
+    )
+    lines = ["/*", *banner(GENERATOR, sources, " * "), " */"]
+    lines += ["#ifndef RESECTION_COLLINEARITY_H", "#define RESECTION_COLLINEARITY_H"]
+    for k in (kernel(), rotation_kernel()):
+        lines += ["", *c_kernel(k)]
+    return "\n".join(lines) + "\n\n#endif\n"
+
+
 def numpy_source() -> str:
     """The generated module's text (ruff-formatted, byte-identical on every run)."""
     k = kernel()
@@ -87,4 +124,4 @@ def numpy_source() -> str:
 
 def outputs() -> dict[Path, str]:
     """Every file this generator writes and its content."""
-    return {TARGET: numpy_source()}
+    return {TARGET: numpy_source(), TARGET_C: c_source()}

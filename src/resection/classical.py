@@ -224,6 +224,23 @@ def precision(residuals: Array, jac: Array) -> tuple[float | None, Array | None]
     return sigma0, cov
 
 
+def precision_from_normal(
+    sum_of_squares: float, points: int, normal: Array
+) -> tuple[float | None, Array | None]:
+    """:func:`precision` from the sum of squared residuals of ``points`` points and the normal
+    matrix N = AᵀA (6, 6) (finite, diagonal > 0): equilibrated by √diag(N) as the column
+    norms there, pseudo-inverted; ``(None, None)`` at redundancy 2n − 6 ≤ 0."""
+    redundancy = 2 * points - 6
+    if redundancy <= 0:
+        return None, None
+    sigma0 = float(np.sqrt(sum_of_squares / redundancy))
+    norms = np.sqrt(np.diag(normal))
+    outer = np.outer(norms, norms)
+    with np.errstate(all="ignore"):
+        qn = np.linalg.pinv(normal / outer)
+    return sigma0, sigma0**2 * qn / outer
+
+
 def statistics(
     image: Array, objects: Array, centre: Array, rotation: Array, z: float
 ) -> tuple[Array, Array, float | None, Array | None]:

@@ -61,7 +61,7 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import _validation, rotations
+from resection import _validation, compiled_refine, rotations
 from resection._generated.classical import collinearity as _collinearity
 from resection._validation import positive_int, positive_number
 from resection.camera import Camera, solver_input
@@ -71,6 +71,7 @@ from resection.classical import (
     image_residuals,
     object_spread,
     precision,
+    precision_from_normal,
     solve_normal,
     validate,
 )
@@ -227,11 +228,30 @@ def refine(
     objects: Array,
     z: float,
     max_iterations: int = MAX_ITERATIONS,
+    backend: str = "auto",
 ) -> tuple[Array, Array, int, bool]:
     """Gauss–Newton on the collinearity equations from (R, X0); the module docstring's rule.
 
+    ``backend`` "numpy" runs the numpy loop (:func:`_refine_numpy`, the reference); otherwise
+    the compiled driver (:func:`resection.compiled_refine.refine`, the same rule in C) where it
+    is built, and numpy where it is not or hands over (the SVD route of :func:`_step`).
     Returns (R, X0, iterations, converged).
     """
+    if backend != "numpy" and compiled_refine.available():
+        spread = object_spread(objects)
+        tolerances = (ANGLE_TOLERANCE, CENTRE_TOLERANCE)
+        out = compiled_refine.refine(
+            rotation, centre, image, objects, z, max_iterations, spread, tolerances, HALVINGS
+        )
+        if out is not None:
+            return out
+    return _refine_numpy(rotation, centre, image, objects, z, max_iterations)
+
+
+def _refine_numpy(
+    rotation: Array, centre: Array, image: Array, objects: Array, z: float, max_iterations: int
+) -> tuple[Array, Array, int, bool]:
+    """:func:`refine` in numpy: (R, X0, iterations, converged)."""
     spread = object_spread(objects)
     residuals, cost = _fit(rotation, centre, image, objects, z)
     for it in range(1, max_iterations + 1):
@@ -257,6 +277,30 @@ def refine(
         if small:
             return rotation, centre, it, True
     return rotation, centre, max_iterations, False
+
+
+def result_statistics(
+    rotation: Array,
+    centre: Array,
+    image: Array,
+    objects: Array,
+    z: float,
+    inliers: NDArray[np.bool_],
+    backend: str = "auto",
+) -> tuple[Array, Array, float | None, Array | None]:
+    """(residuals (n, 2) and λ (n,) of all points, σ0, covariance) at the pose, the last two
+    over the inliers: :func:`resection.classical.precision` of the ω-φ-κ design matrix. With
+    every point an inlier and ``backend`` not "numpy", residuals and AᵀA come from the
+    compiled driver where it is built (:func:`resection.compiled_refine.statistics`)."""
+    if backend != "numpy" and inliers.all() and compiled_refine.available():
+        opk = rotations.matrix_to_opk(rotation, tol=1e-6)
+        out = compiled_refine.statistics(rotation, centre, opk, image, objects, z)
+        if out is not None:
+            residuals, lam, cost, normal = out
+            return residuals, lam, *precision_from_normal(cost, image.shape[0], normal)
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
+    jac = design_matrix(rotation, centre, objects[inliers], z)
+    return residuals, lam, *precision(residuals[inliers], jac)
 
 
 # --------------------------------------------------------------------------------- API
@@ -359,13 +403,14 @@ def _local_optimisation(
     thr2: float,
     inliers: NDArray[np.bool_],
     max_iterations: int,
+    backend: str = "auto",
 ) -> tuple[Array, Array, NDArray[np.bool_], int, bool]:
     """Refine on the inliers and re-select them at the refined pose, until the set no longer
     changes (at most :data:`LO_ROUNDS` rounds): the local optimisation of LO-RANSAC."""
     iterations, converged = 0, True
     for rounds in range(1, LO_ROUNDS + 1):
         rotation, centre, more, converged = refine(
-            rotation, centre, image[inliers], objects[inliers], z, max_iterations
+            rotation, centre, image[inliers], objects[inliers], z, max_iterations, backend
         )
         iterations += more
         if rounds == LO_ROUNDS:
@@ -480,7 +525,7 @@ def resect(
                           backend, options)  # fmt: skip
         if refine_pose:
             rotation, centre, inliers, iterations, converged = _local_optimisation(
-                rotation, centre, image, objects, z, thr * thr, inliers, max_iterations
+                rotation, centre, image, objects, z, thr * thr, inliers, max_iterations, backend
             )
     else:
         triples = _all_triples(n, rng)
@@ -500,12 +545,12 @@ def resect(
         inliers = np.ones(n, dtype=bool)
         if refine_pose:
             rotation, centre, iterations, converged = refine(
-                rotation, centre, image, objects, z, max_iterations
+                rotation, centre, image, objects, z, max_iterations, backend
             )
 
-    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
-    jac = design_matrix(rotation, centre, objects[inliers], z)
-    sigma0, cov = precision(residuals[inliers], jac)
+    residuals, lam, sigma0, cov = result_statistics(
+        rotation, centre, image, objects, z, inliers, backend
+    )
     return Resection(
         rotation=rotation,
         centre=centre,

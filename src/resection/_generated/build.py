@@ -11,6 +11,8 @@ C_DIR = "c"
 SOURCE = "c/resection_p3p.c"
 #: Its public header, relative.
 HEADER = "c/resection_p3p.h"
+#: The collinearity kernels in C99 (the compiled refinement of resect), relative.
+REFINE_HEADER = "c/resection_collinearity.h"
 #: Flags the export must compile with cleanly (no warning; tested with -Werror too).
 STRICT_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic")
 #: Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); never -ffast-math (it breaks the isfinite checks) nor -march=native (wheels).

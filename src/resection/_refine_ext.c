@@ -1,0 +1,371 @@
+/*
+ * resection._refine_c: the Gauss-Newton refinement of resection.resect and the statistics of
+ * its result, in C (the numpy functions resect.refine and classical.precision are the
+ * reference and the fallback).
+ *
+ * Hand-written driver (normal equations, 6x6 solve, step control, convergence test) around
+ * the generated kernels of _generated/c/resection_collinearity.h (the collinearity equations
+ * with their design matrix, and R_X(omega) R_Y(phi) R_Z(kappa)). Buffers come through the
+ * buffer protocol; resection.compiled_refine passes C-contiguous float64 arrays and checks
+ * their shapes, this module checks their byte sizes. Loaded by resection.compiled_refine,
+ * which refuses a build whose SOURCE_DIGEST is not the SHA-256 of the generated header next
+ * to it (a stale build after regeneration).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <math.h>
+#include <string.h>
+
+#include "resection_collinearity.h"
+
+#ifndef RESECTION_REFINE_SOURCE_DIGEST
+#error "setup.py passes -DRESECTION_REFINE_SOURCE_DIGEST=<sha256 hex of the header>"
+#endif
+#define RREF_STRING(x) #x
+#define RREF_EXPAND_STRING(x) RREF_STRING(x)
+
+/* Outcomes of refine (returned to Python). */
+#define RREF_NOT_CONVERGED 0
+#define RREF_CONVERGED 1
+#define RREF_FALLBACK -1 /* the normal equations need the SVD route: numpy takes over */
+
+#define RREF_J(name) RP3P_COLLINEARITY_OUT_##name
+
+/* u = R^T (X - c) of every point, as numpy's (objects - centre) @ rotation. */
+static void camera_frame(const double x[3], const double r[9], const double c[3], double u[3])
+{
+    const double d0 = x[0] - c[0], d1 = x[1] - c[1], d2 = x[2] - c[2];
+    int j;
+    for (j = 0; j < 3; ++j) u[j] = d0 * r[j] + d1 * r[3 + j] + d2 * r[6 + j];
+}
+
+/* Residuals (n, 2) of eq. 1 at (R, c) and their sum of squares, as resect._fit: where a
+ * point has lambda <= 0 (or NaN) the cost is INFINITY and the residuals are image - u[:2]. */
+static double fit(Py_ssize_t n, const double *image, const double *objects, double z,
+                  const double r[9], const double c[3], double *res)
+{
+    double cost = 0.0, u[3], lam;
+    int behind = 0;
+    Py_ssize_t i;
+    for (i = 0; i < n; ++i) {
+        camera_frame(objects + 3 * i, r, c, u);
+        lam = -u[2] / z;
+        if (!(lam > 0)) behind = 1;
+        res[2 * i] = image[2 * i] - u[0] / lam;
+        res[2 * i + 1] = image[2 * i + 1] - u[1] / lam;
+        cost += res[2 * i] * res[2 * i] + res[2 * i + 1] * res[2 * i + 1];
+    }
+    if (!behind) return cost;
+    for (i = 0; i < n; ++i) {
+        camera_frame(objects + 3 * i, r, c, u);
+        res[2 * i] = image[2 * i] - u[0];
+        res[2 * i + 1] = image[2 * i + 1] - u[1];
+    }
+    return INFINITY;
+}
+
+/* Add one design-matrix row a (6) with right-hand side l to N = A^T A (upper) and g = A^T l. */
+static void accumulate(const double a[6], double l, double nm[36], double g[6])
+{
+    int j, k;
+    for (j = 0; j < 6; ++j) {
+        g[j] += a[j] * l;
+        for (k = j; k < 6; ++k) nm[6 * j + k] += a[j] * a[k];
+    }
+}
+
+/* N and g of the local parametrisation at (R, c): the generated kernel at delta = 0 in the
+ * camera frame, its centre columns mapped to object space (resect._local_design_matrix).
+ * Returns 0 when J or the residuals are not all finite. */
+static int local_normal(Py_ssize_t n, const double *objects, double z, const double r[9],
+                        const double c[3], const double *res, double nm[36], double g[6])
+{
+    double in[RP3P_COLLINEARITY_IN_SIZE] = {0}, out[RP3P_COLLINEARITY_OUT_SIZE], a[6];
+    const int first[2] = {RREF_J(dx_dX0), RREF_J(dy_dX0)};
+    int finite = 1, row, j;
+    Py_ssize_t i;
+    memset(nm, 0, 36 * sizeof(double));
+    memset(g, 0, 6 * sizeof(double));
+    in[RP3P_COLLINEARITY_IN_z] = z;
+    in[RP3P_COLLINEARITY_IN_co] = in[RP3P_COLLINEARITY_IN_cp] = in[RP3P_COLLINEARITY_IN_ck] = 1.0;
+    for (i = 0; i < n; ++i) {
+        camera_frame(objects + 3 * i, r, c, in + RP3P_COLLINEARITY_IN_dX);
+        collinearity(in, out);
+        for (row = 0; row < 2; ++row) {
+            const double *o = out + first[row];
+            for (j = 0; j < 3; ++j) a[j] = o[0] * r[3 * j] + o[1] * r[3 * j + 1] + o[2] * r[3 * j + 2];
+            for (j = 3; j < 6; ++j) a[j] = o[j];
+            for (j = 0; j < 6; ++j) finite &= isfinite(a[j]) != 0;
+            finite &= isfinite(res[2 * i + row]) != 0;
+            accumulate(a, res[2 * i + row], nm, g);
+        }
+    }
+    return finite;
+}
+
+/* Solve N s = g for the 6x6 symmetric N (upper triangle given), equilibrated by the column
+ * norms sqrt(diag N), by Gaussian elimination with partial pivoting (as LAPACK's gesv that
+ * numpy.linalg.solve calls). Returns 0 where resect._step takes the SVD route: N not finite,
+ * a diagonal entry <= 1e-280, or an exactly zero pivot. */
+static int normal_step(double nm[36], const double g[6], double step[6])
+{
+    double a[6][7], norms[6], t;
+    int j, k, p, q;
+    for (j = 0; j < 6; ++j)
+        for (k = 0; k < j; ++k) nm[6 * j + k] = nm[6 * k + j];
+    for (j = 0; j < 36; ++j)
+        if (!isfinite(nm[j])) return 0;
+    for (j = 0; j < 6; ++j) {
+        if (!(nm[7 * j] > 1e-280)) return 0;
+        norms[j] = sqrt(nm[7 * j]);
+    }
+    for (j = 0; j < 6; ++j) {
+        for (k = 0; k < 6; ++k) a[j][k] = nm[6 * j + k] / (norms[j] * norms[k]);
+        a[j][6] = g[j] / norms[j];
+    }
+    for (k = 0; k < 6; ++k) {
+        p = k;
+        for (j = k + 1; j < 6; ++j)
+            if (fabs(a[j][k]) > fabs(a[p][k])) p = j;
+        if (a[p][k] == 0.0) return 0;
+        if (p != k)
+            for (q = k; q < 7; ++q) t = a[k][q], a[k][q] = a[p][q], a[p][q] = t;
+        for (j = k + 1; j < 6; ++j) {
+            const double f = a[j][k] / a[k][k];
+            for (q = k; q < 7; ++q) a[j][q] -= f * a[k][q];
+        }
+    }
+    for (k = 5; k >= 0; --k) {
+        t = a[k][6];
+        for (q = k + 1; q < 6; ++q) t -= a[k][q] * step[q];
+        step[k] = t / a[k][k];
+    }
+    for (j = 0; j < 6; ++j) step[j] /= norms[j];
+    return 1;
+}
+
+/* R_new = R R_X(w) R_Y(p) R_Z(k) (generated opk_rotation), c_new = c + dc. */
+static void update(const double r[9], const double c[3], const double step[6], double nr[9],
+                   double nc[3])
+{
+    double in[RP3P_OPK_ROTATION_IN_SIZE], d[RP3P_OPK_ROTATION_OUT_SIZE];
+    int i, j;
+    in[RP3P_OPK_ROTATION_IN_co] = cos(step[3]);
+    in[RP3P_OPK_ROTATION_IN_cp] = cos(step[4]);
+    in[RP3P_OPK_ROTATION_IN_ck] = cos(step[5]);
+    in[RP3P_OPK_ROTATION_IN_so] = sin(step[3]);
+    in[RP3P_OPK_ROTATION_IN_sp] = sin(step[4]);
+    in[RP3P_OPK_ROTATION_IN_sk] = sin(step[5]);
+    opk_rotation(in, d);
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j)
+            nr[3 * i + j] = r[3 * i] * d[RP3P_OPK_ROTATION_OUT_ROT + j] +
+                            r[3 * i + 1] * d[RP3P_OPK_ROTATION_OUT_ROT + 3 + j] +
+                            r[3 * i + 2] * d[RP3P_OPK_ROTATION_OUT_ROT + 6 + j];
+    for (i = 0; i < 3; ++i) nc[i] = c[i] + step[i];
+}
+
+typedef struct {
+    Py_ssize_t n;
+    const double *image, *objects;
+    double z, spread, angle_tol, centre_tol;
+    int max_iterations, halvings;
+} Problem;
+
+/* Gauss-Newton with step halving, the rule of resect.refine; r, c updated in place, work
+ * holds 4n doubles. Returns the outcome, *iterations the steps taken. */
+static int gauss_newton(const Problem *pb, double r[9], double c[3], double *work,
+                        int *iterations)
+{
+    double *res = work, *new_res = work + 2 * pb->n, *swap;
+    double nm[36], g[6], step[6], nr[9], nc[3], cost, new_cost = INFINITY;
+    int it, h, j, small, accepted = 0;
+    cost = fit(pb->n, pb->image, pb->objects, pb->z, r, c, res);
+    for (it = 1; it <= pb->max_iterations; ++it) {
+        *iterations = it - 1;
+        if (!local_normal(pb->n, pb->objects, pb->z, r, c, res, nm, g)) return RREF_NOT_CONVERGED;
+        if (!normal_step(nm, g, step)) return RREF_FALLBACK;
+        for (j = 0; j < 6; ++j)
+            if (!isfinite(step[j])) return RREF_NOT_CONVERGED;
+        small = fmax(fmax(fabs(step[3]), fabs(step[4])), fabs(step[5])) <= pb->angle_tol &&
+                sqrt(step[0] * step[0] + step[1] * step[1] + step[2] * step[2]) <=
+                    pb->centre_tol * pb->spread;
+        for (h = 0; h <= pb->halvings; ++h) {
+            update(r, c, step, nr, nc);
+            new_cost = fit(pb->n, pb->image, pb->objects, pb->z, nr, nc, new_res);
+            accepted = new_cost <= cost || (small && new_cost < INFINITY);
+            if (accepted) break;
+            for (j = 0; j < 6; ++j) step[j] /= 2;
+        }
+        if (!accepted) return RREF_CONVERGED; /* no step lowers the cost: at the minimum */
+        memcpy(r, nr, sizeof nr);
+        memcpy(c, nc, sizeof nc);
+        swap = res, res = new_res, new_res = swap;
+        cost = new_cost;
+        *iterations = it;
+        if (small) return RREF_CONVERGED;
+    }
+    *iterations = pb->max_iterations;
+    return RREF_NOT_CONVERGED;
+}
+
+/* A C-contiguous buffer of exactly `size` bytes (ValueError naming the argument otherwise). */
+static int get_buffer(PyObject *obj, Py_buffer *view, const char *name, Py_ssize_t size,
+                      int writable)
+{
+    if (PyObject_GetBuffer(obj, view, writable ? PyBUF_WRITABLE | PyBUF_ND : PyBUF_ND) < 0)
+        return -1;
+    if (view->len != size || !PyBuffer_IsContiguous(view, 'C')) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous buffer of %zd bytes", name,
+                     size);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+/* Get buffers obj[0..count-1] of sizes[k] bytes, writable from index `first_out` on. */
+static int get_buffers(PyObject **obj, Py_buffer *view, const char **names,
+                       const Py_ssize_t *sizes, int count, int first_out)
+{
+    int k, j;
+    for (k = 0; k < count; ++k)
+        if (get_buffer(obj[k], &view[k], names[k], sizes[k], k >= first_out) < 0) {
+            for (j = 0; j < k; ++j) PyBuffer_Release(&view[j]);
+            return -1;
+        }
+    return 0;
+}
+
+PyDoc_STRVAR(refine_doc,
+"refine(image, objects, z, rotation, centre, work, n, max_iterations, spread,\n"
+"       angle_tolerance, centre_tolerance, halvings) -> (outcome, iterations)\n"
+"--\n\n"
+"Gauss-Newton on the collinearity equations of n points (resect.refine's rule).\n\n"
+"image (n,2), objects (n,3) float64; rotation (3,3) and centre (3,) float64, updated in\n"
+"place; work: 4n float64 scratch. outcome 1 converged, 0 not converged, -1 the normal\n"
+"equations need the SVD route (the caller runs the numpy refinement instead).");
+
+static PyObject *refine(PyObject *self, PyObject *args)
+{
+    static const char *names[5] = {"image", "objects", "rotation", "centre", "work"};
+    PyObject *obj[5];
+    Py_buffer view[5];
+    Py_ssize_t n, sizes[5];
+    Problem pb;
+    int outcome, iterations = 0, k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOOOnidddi", &obj[0], &obj[1], &pb.z, &obj[2], &obj[3],
+                          &obj[4], &n, &pb.max_iterations, &pb.spread, &pb.angle_tol,
+                          &pb.centre_tol, &pb.halvings))
+        return NULL;
+    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 72, sizes[3] = 24, sizes[4] = 32 * n;
+    if (get_buffers(obj, view, names, sizes, 5, 2) < 0) return NULL;
+    pb.n = n;
+    pb.image = (const double *)view[0].buf;
+    pb.objects = (const double *)view[1].buf;
+    Py_BEGIN_ALLOW_THREADS
+    outcome = gauss_newton(&pb, (double *)view[2].buf, (double *)view[3].buf,
+                           (double *)view[4].buf, &iterations);
+    Py_END_ALLOW_THREADS
+    for (k = 0; k < 5; ++k) PyBuffer_Release(&view[k]);
+    return Py_BuildValue("ii", outcome, iterations);
+}
+
+/* Residuals, lambda, and N = A^T A of the omega-phi-kappa design matrix (generated kernel at
+ * the angles' cosines and sines trig[6], reduced coordinates X - c) at (R, c); returns the
+ * sum of squared residuals. */
+static double statistics_of(Py_ssize_t n, const double *image, const double *objects, double z,
+                            const double r[9], const double c[3], const double trig[6],
+                            double *res, double *lam, double nm[36])
+{
+    double in[RP3P_COLLINEARITY_IN_SIZE], out[RP3P_COLLINEARITY_OUT_SIZE], u[3], g[6];
+    double cost = 0.0;
+    Py_ssize_t i;
+    int j;
+    memset(nm, 0, 36 * sizeof(double));
+    memset(g, 0, sizeof g);
+    in[RP3P_COLLINEARITY_IN_z] = z;
+    for (j = 0; j < 6; ++j) in[RP3P_COLLINEARITY_IN_co + j] = trig[j];
+    for (i = 0; i < n; ++i) {
+        camera_frame(objects + 3 * i, r, c, u);
+        lam[i] = -u[2] / z;
+        res[2 * i] = image[2 * i] - u[0] / lam[i];
+        res[2 * i + 1] = image[2 * i + 1] - u[1] / lam[i];
+        cost += res[2 * i] * res[2 * i] + res[2 * i + 1] * res[2 * i + 1];
+        for (j = 0; j < 3; ++j) in[RP3P_COLLINEARITY_IN_dX + j] = objects[3 * i + j] - c[j];
+        collinearity(in, out);
+        accumulate(out + RREF_J(dx_dX0), 0.0, nm, g);
+        accumulate(out + RREF_J(dy_dX0), 0.0, nm, g);
+    }
+    for (i = 0; i < 6; ++i)
+        for (j = 0; j < i; ++j) nm[6 * i + j] = nm[6 * j + i];
+    return cost;
+}
+
+PyDoc_STRVAR(statistics_doc,
+"statistics(image, objects, z, rotation, centre, trig, residuals, lam, normal, n)\n"
+"    -> sumsq\n"
+"--\n\n"
+"Residuals (n,2), scale factors (n,) and the normal matrix (6,6) of the design matrix in\n"
+"(X0, Y0, Z0, omega, phi, kappa) at the pose (trig: cos and sin of omega, phi, kappa),\n"
+"written into the given float64 buffers; returns the sum of squared residuals.");
+
+static PyObject *statistics(PyObject *self, PyObject *args)
+{
+    static const char *names[8] = {"image", "objects", "rotation", "centre",
+                                   "trig",  "residuals", "lam",    "normal"};
+    PyObject *obj[8];
+    Py_buffer view[8];
+    Py_ssize_t n, sizes[8];
+    double z, cost;
+    int k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOOOOOOn", &obj[0], &obj[1], &z, &obj[2], &obj[3], &obj[4],
+                          &obj[5], &obj[6], &obj[7], &n))
+        return NULL;
+    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 72, sizes[3] = 24, sizes[4] = 48;
+    sizes[5] = 16 * n, sizes[6] = 8 * n, sizes[7] = 288;
+    if (get_buffers(obj, view, names, sizes, 8, 5) < 0) return NULL;
+    Py_BEGIN_ALLOW_THREADS
+    cost = statistics_of(n, (const double *)view[0].buf, (const double *)view[1].buf, z,
+                         (const double *)view[2].buf, (const double *)view[3].buf,
+                         (const double *)view[4].buf, (double *)view[5].buf,
+                         (double *)view[6].buf, (double *)view[7].buf);
+    Py_END_ALLOW_THREADS
+    for (k = 0; k < 8; ++k) PyBuffer_Release(&view[k]);
+    return PyFloat_FromDouble(cost);
+}
+
+static PyMethodDef methods[] = {
+    {"refine", refine, METH_VARARGS, refine_doc},
+    {"statistics", statistics, METH_VARARGS, statistics_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT,
+    "resection._refine_c",
+    "Gauss-Newton refinement and statistics of resection.resect in C; see "
+    "resection.compiled_refine.",
+    -1,
+    methods,
+    NULL,
+    NULL,
+    NULL,
+    NULL,
+};
+
+PyMODINIT_FUNC PyInit__refine_c(void)
+{
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    /* SHA-256 (hex) of the generated resection_collinearity.h this module was compiled from */
+    if (PyModule_AddStringConstant(m, "SOURCE_DIGEST",
+                                   RREF_EXPAND_STRING(RESECTION_REFINE_SOURCE_DIGEST)) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

@@ -1,0 +1,135 @@
+"""The compiled refinement of :func:`resection.resect`: Gauss–Newton and the statistics in C.
+
+``resection._refine_c`` is built at install time by ``setup.py`` (optional: without a C
+compiler only the numpy path exists) from the hand-written driver ``_refine_ext.c`` and the
+generated kernels ``_generated/c/resection_collinearity.h`` (the collinearity equations with
+their design matrix, and R_X(ω) R_Y(φ) R_Z(κ)). As :mod:`resection.compiled`, a build whose
+embedded SHA-256 is not that of the header installed next to this module is refused with a
+``RuntimeWarning``: :func:`available` is then ``False`` and :func:`reason` says why.
+
+The numpy functions :func:`resection.resect.refine` (with ``backend="numpy"``) and
+:func:`resection.classical.precision` are the reference; :func:`refine` and
+:func:`statistics` return ``None`` where the C path hands over to them (normal equations that
+over- or underflow or are singular: the SVD route).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import warnings
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from resection._generated import build as _build
+
+Array = NDArray[np.float64]
+
+#: The generated header shipped as package data, which the extension must be built from.
+SOURCE = Path(__file__).resolve().parent / "_generated" / _build.REFINE_HEADER
+
+_loaded: tuple[ModuleType | None, str] | None = None
+
+
+def _load() -> tuple[ModuleType | None, str]:
+    """(extension, "") if it is built from the current header, else (None, why not)."""
+    try:
+        module = importlib.import_module("resection._refine_c")
+    except ImportError as exc:
+        return None, (
+            f"the compiled extension resection._refine_c is not built ({exc}); install with a "
+            "C compiler present (`pip install -e .`) to build it"
+        )
+    try:
+        expected = hashlib.sha256(SOURCE.read_bytes()).hexdigest()
+    except OSError:
+        return None, f"cannot verify resection._refine_c: {SOURCE} is missing"
+    built = getattr(module, "SOURCE_DIGEST", None)
+    if built != expected:
+        return None, (
+            f"stale build: resection._refine_c was compiled from a header with SHA-256 {built}"
+            f", but {SOURCE.name} now has {expected}; re-run `pip install -e .` to rebuild it"
+        )
+    return module, ""
+
+
+def _state() -> tuple[ModuleType | None, str]:
+    """The cached result of :func:`_load`; warns once where a built extension is refused."""
+    global _loaded
+    if _loaded is None:
+        _loaded = _load()
+        if _loaded[0] is None and not _loaded[1].startswith("the compiled extension"):
+            warnings.warn(
+                f"resection: compiled refinement disabled, {_loaded[1]}",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+    return _loaded
+
+
+def available() -> bool:
+    """Whether the compiled refinement can be used (built, and from the current header)."""
+    return _state()[0] is not None
+
+
+def reason() -> str:
+    """Why the compiled refinement is not available ("" when it is)."""
+    return _state()[1]
+
+
+def _c_array(a: Array) -> Array:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def refine(
+    rotation: Array,
+    centre: Array,
+    image: Array,
+    objects: Array,
+    z: float,
+    max_iterations: int,
+    spread: float,
+    tolerances: tuple[float, float],
+    halvings: int,
+) -> tuple[Array, Array, int, bool] | None:
+    """Gauss–Newton from (R, X0) by the rule of :func:`resection.resect.refine`: (R, X0,
+    iterations, converged), or ``None`` where the numpy refinement must run instead.
+    ``tolerances`` = (angle, centre); the module must be :func:`available`."""
+    module = _state()[0]
+    image, objects = _c_array(image), _c_array(objects)
+    n = image.shape[0]
+    r, c = np.array(rotation, dtype=np.float64), np.array(centre, dtype=np.float64)
+    work = np.empty(4 * n)
+    outcome, iterations = module.refine(
+        image, objects, float(z), r, c, work, n, int(max_iterations), float(spread),
+        float(tolerances[0]), float(tolerances[1]), int(halvings),
+    )  # fmt: skip
+    if outcome < 0:
+        return None
+    return r, c, iterations, outcome == 1
+
+
+def statistics(
+    rotation: Array, centre: Array, opk: Array, image: Array, objects: Array, z: float
+) -> tuple[Array, Array, float, Array] | None:
+    """(residuals (n, 2), λ (n,), sum of squared residuals, N = AᵀA (6, 6) of the design
+    matrix in (X0, Y0, Z0, ω, φ, κ), ω-φ-κ = ``opk``) at the pose, as
+    :func:`resection.classical.image_residuals` and :func:`resection.classical.design_matrix`
+    give them; ``None`` where N is not finite or has a diagonal entry ≤ 1e-280 (the numpy
+    route, pre-scaled against over- and underflow, must be taken)."""
+    module = _state()[0]
+    image, objects = _c_array(image), _c_array(objects)
+    n = image.shape[0]
+    trig = np.concatenate([np.cos(opk), np.sin(opk)])
+    residuals, lam, normal = np.empty((n, 2)), np.empty(n), np.empty((6, 6))
+    cost = module.statistics(
+        image, objects, float(z), _c_array(rotation), _c_array(centre), trig, residuals, lam,
+        normal, n,
+    )  # fmt: skip
+    d = np.diag(normal)
+    if not (np.isfinite(cost) and np.all(np.isfinite(normal)) and np.all(d > 1e-280)):
+        return None
+    return residuals, lam, cost, normal

@@ -1,0 +1,160 @@
+"""The compiled refinement ``resection._refine_c`` (setup.py) and its loader
+``resection.compiled_refine``: the same Gauss–Newton rule and statistics as the numpy
+reference (``resect.refine(..., backend="numpy")``, ``classical.precision``) on random views
+of 6–2,000 points, noisy and exact, near the origin and at map coordinates; the numpy
+fallback where the extension is missing or stale; bad input still refused by name.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from resection import c_export, compiled_refine, resect, rotations
+from resection.bench_resect import CAMERA, synthetic_view
+from resection.camera import solver_input
+
+resect_module = importlib.import_module("resection.resect")
+
+needs_backend = pytest.mark.skipif(
+    c_export.compiler() is None,
+    reason="no C compiler: the optional extension is legitimately absent",
+)
+
+#: (points, noise px, object-frame offset) of the compared views.
+CASES = [
+    (n, noise, offset)
+    for n in (6, 25, 200, 2000)
+    for noise in (0.0, 0.5)
+    for offset in (None, (4.5e5, 5.3e6, 300.0))
+]
+
+
+def _problem(n: int, noise: float, offset, seed: int):
+    """Reduced image, objects, z of a synthetic view and a start near its true pose."""
+    rng = np.random.default_rng(seed)
+    view = synthetic_view(n, rng, noise=noise, offset=None if offset is None else np.array(offset))
+    image, z, pp = solver_input(CAMERA, view.pixels, None, (0.0, 0.0))
+    image = np.asarray(image) - pp
+    turn = rotations.opk_to_matrix(rng.normal(scale=0.02, size=3))
+    start = (view.pose.rotation @ turn, view.pose.centre + rng.normal(scale=0.05, size=3))
+    return image, view.objects, z, start
+
+
+@pytest.fixture
+def fresh_loader(monkeypatch: pytest.MonkeyPatch):
+    """The loader's cached state discarded for the test, restored afterwards."""
+    monkeypatch.setattr(compiled_refine, "_loaded", None)
+    return monkeypatch
+
+
+@needs_backend
+def test_extension_is_built_from_the_current_header() -> None:
+    assert compiled_refine.available(), compiled_refine.reason()
+    assert compiled_refine.reason() == ""
+
+
+@needs_backend
+@pytest.mark.parametrize(("n", "noise", "offset"), CASES)
+@pytest.mark.parametrize("seed", range(3))
+def test_refine_agrees_with_numpy(n: int, noise: float, offset, seed: int) -> None:
+    image, objects, z, (r0, c0) = _problem(n, noise, offset, seed)
+    ref = resect_module.refine(r0, c0, image, objects, z, backend="numpy")
+    got = resect_module.refine(r0, c0, image, objects, z)
+    assert got[2:] == ref[2:]  # iterations, converged
+    assert ref[3]
+    assert np.abs(got[0] - ref[0]).max() < 1e-10
+    spread = resect_module.object_spread(objects)
+    assert np.linalg.norm(got[1] - ref[1]) < 1e-10 * max(spread, np.linalg.norm(ref[1]) * 1e-6)
+
+
+@needs_backend
+@pytest.mark.parametrize("max_iterations", [1, 2])
+def test_iteration_cap_agrees_with_numpy(max_iterations: int) -> None:
+    image, objects, z, (r0, c0) = _problem(200, 0.5, None, 7)
+    ref = resect_module.refine(r0, c0, image, objects, z, max_iterations, backend="numpy")
+    got = resect_module.refine(r0, c0, image, objects, z, max_iterations)
+    assert got[2:] == ref[2:] == (max_iterations, False)
+    assert np.abs(got[0] - ref[0]).max() < 1e-12
+
+
+@needs_backend
+@pytest.mark.parametrize(("n", "noise", "offset"), CASES)
+def test_resect_statistics_agree_with_numpy(n: int, noise: float, offset) -> None:
+    view = synthetic_view(
+        n,
+        np.random.default_rng(n),
+        noise=noise,
+        offset=None if offset is None else np.array(offset),
+    )
+    ref = resect(view.pixels, view.objects, camera=CAMERA, backend="numpy")
+    got = resect(view.pixels, view.objects, camera=CAMERA)
+    assert (got.iterations, got.converged) == (ref.iterations, ref.converged)
+    assert np.abs(got.rotation - ref.rotation).max() < 1e-10
+    assert np.abs(got.residuals - ref.residuals).max() < 1e-9  # pixels
+    assert np.allclose(got.scales, ref.scales, rtol=1e-10, atol=0)
+    if noise:
+        assert got.sigma0 == pytest.approx(ref.sigma0, rel=1e-8)
+        assert np.abs(got.covariance - ref.covariance).max() < 1e-7 * np.abs(ref.covariance).max()
+    else:  # σ0 at the rounding level of the data (1e-8 px at map coordinates): equal as
+        # such; the cofactor matrices agree
+        assert got.sigma0 < 1e-7 and ref.sigma0 < 1e-7
+        q_got, q_ref = got.covariance / got.sigma0**2, ref.covariance / ref.sigma0**2
+        assert np.abs(q_got - q_ref).max() < 1e-7 * np.abs(q_ref).max()
+
+
+def test_without_the_extension_resect_is_the_numpy_path(fresh_loader) -> None:
+    view = synthetic_view(50, np.random.default_rng(3))
+    ref = resect(view.pixels, view.objects, camera=CAMERA, backend="numpy")
+    fresh_loader.setitem(sys.modules, "resection._refine_c", None)  # import fails
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not compiled_refine.available()
+    assert "not built" in compiled_refine.reason()
+    got = resect_module.refine(ref.rotation, ref.centre, *_reduced(view), max_iterations=3)
+    numpy = resect_module.refine(
+        ref.rotation, ref.centre, *_reduced(view), max_iterations=3, backend="numpy"
+    )
+    assert np.array_equal(got[0], numpy[0]) and got[2:] == numpy[2:]
+
+
+def _reduced(view):
+    image, z, pp = solver_input(CAMERA, view.pixels, None, (0.0, 0.0))
+    return np.asarray(image) - pp, view.objects, z
+
+
+@needs_backend
+def test_stale_build_is_refused_with_one_warning(fresh_loader, tmp_path) -> None:
+    other = tmp_path / "resection_collinearity.h"
+    other.write_text("/* another header */\n")
+    fresh_loader.setattr(compiled_refine, "SOURCE", other)
+    with pytest.warns(RuntimeWarning, match=r"stale build.*re-run `pip install -e \.`"):
+        assert not compiled_refine.available()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # once: no second warning
+        assert not compiled_refine.available()
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+@pytest.mark.parametrize("name", ["image_points", "object_points"])
+def test_non_finite_input_names_the_argument(bad: float, name: str) -> None:
+    view = synthetic_view(30, np.random.default_rng(1))
+    pixels, objects = view.pixels.copy(), view.objects.copy()
+    (pixels if name == "image_points" else objects)[4, 1] = bad
+    with pytest.raises(ValueError, match=name):
+        resect(pixels, objects, camera=CAMERA)
+
+
+@needs_backend
+def test_extension_checks_buffer_sizes() -> None:
+    ext = importlib.import_module("resection._refine_c")
+    image, objects = np.zeros((5, 2)), np.zeros((5, 3))
+    r, c, work = np.eye(3), np.zeros(3), np.empty(4 * 5)
+    with pytest.raises(ValueError, match="objects"):
+        ext.refine(image, objects[:4], 1.0, r, c, work, 5, 3, 1.0, 1e-9, 1e-9, 4)
+    with pytest.raises(ValueError, match="work"):
+        ext.refine(image, objects, 1.0, r, c, work[:3], 5, 3, 1.0, 1e-9, 1e-9, 4)
