@@ -77,30 +77,34 @@ static void accumulate(const double a[6], double l, double nm[36], double g[6])
 
 /* N and g of the local parametrisation at (R, c): the generated kernel at delta = 0 in the
  * camera frame, its centre columns mapped to object space (resect._local_design_matrix).
- * Returns 0 when J or the residuals are not all finite. */
+ * Returns 0 when J or the residuals are not all finite. (Sums in local arrays: no aliasing
+ * with the outputs, so they stay in registers.) */
 static int local_normal(Py_ssize_t n, const double *objects, double z, const double r[9],
                         const double c[3], const double *res, double nm[36], double g[6])
 {
     double in[RP3P_COLLINEARITY_IN_SIZE] = {0}, out[RP3P_COLLINEARITY_OUT_SIZE], a[6];
+    double sn[36] = {0}, sg[6] = {0}, rt[9];
     const int first[2] = {RREF_J(dx_dX0), RREF_J(dy_dX0)};
     int finite = 1, row, j;
     Py_ssize_t i;
-    memset(nm, 0, 36 * sizeof(double));
-    memset(g, 0, 6 * sizeof(double));
+    memcpy(rt, r, sizeof rt);
     in[RP3P_COLLINEARITY_IN_z] = z;
     in[RP3P_COLLINEARITY_IN_co] = in[RP3P_COLLINEARITY_IN_cp] = in[RP3P_COLLINEARITY_IN_ck] = 1.0;
     for (i = 0; i < n; ++i) {
-        camera_frame(objects + 3 * i, r, c, in + RP3P_COLLINEARITY_IN_dX);
+        camera_frame(objects + 3 * i, rt, c, in + RP3P_COLLINEARITY_IN_dX);
         collinearity(in, out);
         for (row = 0; row < 2; ++row) {
             const double *o = out + first[row];
-            for (j = 0; j < 3; ++j) a[j] = o[0] * r[3 * j] + o[1] * r[3 * j + 1] + o[2] * r[3 * j + 2];
+            for (j = 0; j < 3; ++j)
+                a[j] = o[0] * rt[3 * j] + o[1] * rt[3 * j + 1] + o[2] * rt[3 * j + 2];
             for (j = 3; j < 6; ++j) a[j] = o[j];
             for (j = 0; j < 6; ++j) finite &= isfinite(a[j]) != 0;
             finite &= isfinite(res[2 * i + row]) != 0;
-            accumulate(a, res[2 * i + row], nm, g);
+            accumulate(a, res[2 * i + row], sn, sg);
         }
     }
+    memcpy(nm, sn, sizeof sn);
+    memcpy(g, sg, sizeof sg);
     return finite;
 }
 
@@ -280,12 +284,10 @@ static double statistics_of(Py_ssize_t n, const double *image, const double *obj
                             const double r[9], const double c[3], const double trig[6],
                             double *res, double *lam, double nm[36])
 {
-    double in[RP3P_COLLINEARITY_IN_SIZE], out[RP3P_COLLINEARITY_OUT_SIZE], u[3], g[6];
-    double cost = 0.0;
+    double in[RP3P_COLLINEARITY_IN_SIZE], out[RP3P_COLLINEARITY_OUT_SIZE], u[3], g[6] = {0};
+    double cost = 0.0, sn[36] = {0};
     Py_ssize_t i;
     int j;
-    memset(nm, 0, 36 * sizeof(double));
-    memset(g, 0, sizeof g);
     in[RP3P_COLLINEARITY_IN_z] = z;
     for (j = 0; j < 6; ++j) in[RP3P_COLLINEARITY_IN_co + j] = trig[j];
     for (i = 0; i < n; ++i) {
@@ -296,11 +298,11 @@ static double statistics_of(Py_ssize_t n, const double *image, const double *obj
         cost += res[2 * i] * res[2 * i] + res[2 * i + 1] * res[2 * i + 1];
         for (j = 0; j < 3; ++j) in[RP3P_COLLINEARITY_IN_dX + j] = objects[3 * i + j] - c[j];
         collinearity(in, out);
-        accumulate(out + RREF_J(dx_dX0), 0.0, nm, g);
-        accumulate(out + RREF_J(dy_dX0), 0.0, nm, g);
+        accumulate(out + RREF_J(dx_dX0), 0.0, sn, g);
+        accumulate(out + RREF_J(dy_dX0), 0.0, sn, g);
     }
     for (i = 0; i < 6; ++i)
-        for (j = 0; j < i; ++j) nm[6 * i + j] = nm[6 * j + i];
+        for (j = 0; j < 6; ++j) nm[6 * i + j] = j < i ? sn[6 * j + i] : sn[6 * i + j];
     return cost;
 }
 
@@ -338,9 +340,64 @@ static PyObject *statistics(PyObject *self, PyObject *args)
     return PyFloat_FromDouble(cost);
 }
 
+/* Mean squared reprojection error of every pose k < m over all points (INFINITY where a
+ * point is behind the camera or an error is not finite), as the mean over
+ * resect._squared_errors. */
+static void mean_squared_errors(Py_ssize_t m, Py_ssize_t n, const double *rotations,
+                                const double *centres, const double *image,
+                                const double *objects, double z, double *out)
+{
+    Py_ssize_t k, i;
+    double u[3], s, ex, ey, e2;
+    for (k = 0; k < m; ++k) {
+        const double *r = rotations + 9 * k, *c = centres + 3 * k;
+        int bad = 0;
+        s = 0.0;
+        for (i = 0; i < n && !bad; ++i) {
+            camera_frame(objects + 3 * i, r, c, u);
+            ex = image[2 * i] - u[0] * (-z / u[2]);
+            ey = image[2 * i + 1] - u[1] * (-z / u[2]);
+            e2 = ex * ex + ey * ey;
+            bad = !(u[2] < 0) || !isfinite(e2);
+            s += e2;
+        }
+        out[k] = bad ? INFINITY : s / (double)n;
+    }
+}
+
+PyDoc_STRVAR(scores_doc,
+"scores(rotations, centres, image, objects, z, out, m, n)\n"
+"--\n\n"
+"Mean squared reprojection error over the n points of each of m poses (rotations (m,3,3),\n"
+"centres (m,3)) into out (m,): INFINITY where a point is behind the camera.");
+
+static PyObject *scores(PyObject *self, PyObject *args)
+{
+    static const char *names[5] = {"rotations", "centres", "image", "objects", "out"};
+    PyObject *obj[5];
+    Py_buffer view[5];
+    Py_ssize_t m, n, sizes[5];
+    double z;
+    int k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOdOnn", &obj[0], &obj[1], &obj[2], &obj[3], &z, &obj[4], &m,
+                          &n))
+        return NULL;
+    sizes[0] = 72 * m, sizes[1] = 24 * m, sizes[2] = 16 * n, sizes[3] = 24 * n, sizes[4] = 8 * m;
+    if (get_buffers(obj, view, names, sizes, 5, 4) < 0) return NULL;
+    Py_BEGIN_ALLOW_THREADS
+    mean_squared_errors(m, n, (const double *)view[0].buf, (const double *)view[1].buf,
+                        (const double *)view[2].buf, (const double *)view[3].buf, z,
+                        (double *)view[4].buf);
+    Py_END_ALLOW_THREADS
+    for (k = 0; k < 5; ++k) PyBuffer_Release(&view[k]);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"refine", refine, METH_VARARGS, refine_doc},
     {"statistics", statistics, METH_VARARGS, statistics_doc},
+    {"scores", scores, METH_VARARGS, scores_doc},
     {NULL, NULL, 0, NULL},
 };
 

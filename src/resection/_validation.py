@@ -183,10 +183,29 @@ def _log2(x: Array) -> Array:
 def _norm(v: Array) -> Array:
     """Euclidean norm over the last axis, pre-scaled by the largest component (no overflow
     or underflow of the squares); inf where a component is not finite."""
-    big = np.abs(v).max(axis=-1, keepdims=True)
+    return _norm_of([v[..., k] for k in range(v.shape[-1])])
+
+
+def _norm_of(parts: list[Array]) -> Array:
+    """:func:`_norm` of the vectors whose components are the arrays ``parts``: the same
+    operations component by component (numpy's per-call cost on a length-3 last axis is
+    that of a far larger array), hence the same rounding."""
+    big = np.abs(parts[0])
+    for p in parts[1:]:
+        big = np.maximum(big, np.abs(p))
+    positive = big > 0
+    scale = np.where(positive, big, 1.0)
+    total = None
     with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(big > 0, v / np.where(big > 0, big, 1.0), 0.0)
-    return big[..., 0] * np.sqrt((unit * unit).sum(axis=-1))
+        for p in parts:
+            unit = np.where(positive, p / scale, 0.0)
+            total = unit * unit if total is None else total + unit * unit
+    return big * np.sqrt(total)
+
+
+def _cross(a: list[Array], b: list[Array]) -> list[Array]:
+    """The components of a × b, in numpy.cross's operations (same rounding)."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
 def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array, str, str]]:
@@ -194,24 +213,24 @@ def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array,
     (failed (N,) bool, argument, reason) — see :func:`spread_check`."""
     with np.errstate(all="ignore"):
         t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
-        ray = np.concatenate([t, -np.ones((*t.shape[:-1], 1))], axis=-1)
-        ray_len = _norm(ray)  # |v_i| / z ≥ 1
-        unit = ray / ray_len[..., None]
+        ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
+        ray_len = _norm_of(ray)  # |v_i| / z ≥ 1
+        unit = [c / ray_len for c in ray]
+        obj = [objects[..., k] for k in range(3)]
         n = image.shape[1]
         # the rays of the image's extreme points (all points when there are three): any other
         # point gives an upper bound of the distance, the farthest rays the best
         ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
         pick = np.unique(np.concatenate(ends)) if n > 3 else np.arange(n)
-        dist = np.full(image.shape[:2], np.inf)  # bound of |X_i − X0|, law of sines
-        dmax = np.zeros(image.shape[0])  # largest object distance d_ij seen
-        for j in pick:
-            d = _norm(objects - objects[:, j : j + 1])  # d_ij (N, n)
-            sine = _norm(np.cross(unit, unit[:, j : j + 1]))
-            # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
-            bound = np.where(d > 0, d / sine, np.inf)
-            bound[:, j] = np.inf
-            dist = np.fmin(dist, np.where(np.isnan(bound), np.inf, bound))
-            dmax = np.fmax(dmax, np.where(np.isfinite(d), d, np.inf).max(axis=1))
+        # all picked points j at once, axis 1 (the per-j operations of a loop over them:
+        # same rounding, and min/max are exact): d_ij and sin θ_ij (N, picks, n)
+        d = _norm_of([c[:, None, :] - c[:, pick, None] for c in obj])
+        sine = _norm_of(_cross([c[:, None, :] for c in unit], [c[:, pick, None] for c in unit]))
+        # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
+        bound = np.where(d > 0, d / sine, np.inf)
+        bound[:, np.arange(pick.size), pick] = np.inf
+        dist = np.where(np.isnan(bound), np.inf, bound).min(axis=1)  # bound of |X_i − X0|
+        dmax = np.where(np.isfinite(d), d, np.inf).max(axis=(1, 2))  # largest d_ij seen
         far = dist.max(axis=1)  # largest distance of an object point from the centre
         size = np.abs(objects).max(axis=(1, 2))
         centre = size + far  # bound of |X0| per coordinate

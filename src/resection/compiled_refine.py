@@ -133,3 +133,18 @@ def statistics(
     if not (np.isfinite(cost) and np.all(np.isfinite(normal)) and np.all(d > 1e-280)):
         return None
     return residuals, lam, cost, normal
+
+
+def mean_squared_errors(
+    rotations: Array, centres: Array, image: Array, objects: Array, z: float
+) -> Array:
+    """Mean squared reprojection error (m,) over all points of each pose (m, 3, 3), (m, 3);
+    inf where a point is behind the camera (the mean over ``resect._squared_errors``)."""
+    module = _state()[0]
+    rots, cens = _c_array(rotations), _c_array(centres)
+    out = np.empty(rots.shape[0])
+    module.scores(
+        rots, cens, _c_array(image), _c_array(objects), float(z), out, rots.shape[0],
+        image.shape[0],
+    )  # fmt: skip
+    return out

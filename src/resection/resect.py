@@ -124,16 +124,27 @@ def _errors(rotation: Array, centre: Array, image: Array, objects: Array, z: flo
 def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.int64]) -> Array:
     """Image-triangle area (units of z²) of each triple; −1 where the object points are
     (nearly) collinear (object-triangle area ≤ 1e-9 × squared object spread)."""
-    v = image[triples] / z  # (m, 3, 2)
-    d1, d2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
-    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    # component by component (numpy's per-call cost on length-2 and -3 last axes is that of
+    # far larger arrays); the operations, hence the rounding, of the vector form
+    i0, i1, i2 = triples[:, 0], triples[:, 1], triples[:, 2]
+    v = [image[:, k] / z for k in (0, 1)]
+    d1 = [c[i1] - c[i0] for c in v]
+    d2 = [c[i2] - c[i0] for c in v]
+    area = 0.5 * np.abs(d1[0] * d2[1] - d1[1] * d2[0])
     # the area test is scale-free: on points centred and divided by their largest offset, so
     # that neither 1e-200- nor 1e200-sized coordinates under- or overflow in the products
     centred = objects - objects.mean(axis=0)
     big = np.abs(centred).max()
     unit = centred / (big if big > 0 else 1.0)
-    o = unit[triples]
-    oa = 0.5 * np.linalg.norm(np.cross(o[:, 1] - o[:, 0], o[:, 2] - o[:, 0]), axis=-1)
+    o = [unit[:, k] for k in range(3)]
+    e1 = [c[i1] - c[i0] for c in o]
+    e2 = [c[i2] - c[i0] for c in o]
+    x = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ]
+    oa = 0.5 * np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
     spread = object_spread(unit) ** 2
     return np.where(oa > 1e-9 * spread, area, -1.0)
 
@@ -332,6 +343,19 @@ def _squared_errors(rots: Array, cens: Array, image: Array, objects: Array, z: f
         scale = -z / w  # 1/λ: x = −z u₁/u₃, y = −z u₂/u₃
         e2 = (image[:, 0] - u[..., 0] * scale) ** 2 + (image[:, 1] - u[..., 1] * scale) ** 2
     return np.where((w < 0) & np.isfinite(e2), e2, np.inf)
+
+
+def _rms_errors(
+    rots: Array, cens: Array, image: Array, objects: Array, z: float, backend: str = "auto"
+) -> Array:
+    """RMS reprojection error (m,) of each candidate over all points, inf where a point is
+    behind the camera: :func:`_squared_errors` averaged, or the same in C
+    (:func:`resection.compiled_refine.mean_squared_errors`) unless ``backend`` is "numpy"."""
+    if rots.shape[0] == 0:
+        return np.zeros(0)
+    if backend != "numpy" and compiled_refine.available():
+        return np.sqrt(compiled_refine.mean_squared_errors(rots, cens, image, objects, z))
+    return np.sqrt(np.mean(_squared_errors(rots, cens, image, objects, z), axis=1))
 
 
 def required_draws(inlier_fraction: float, confidence: float) -> float:
@@ -533,8 +557,7 @@ def resect(
         order = np.argsort(-score, kind="stable")
         best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
         rots, cens = _candidates(image, objects, z, best_triples, backend, options)
-        e2 = _squared_errors(rots, cens, image, objects, z) if rots.shape[0] else np.zeros((0, n))
-        rms = np.sqrt(np.mean(e2, axis=1)) if rots.shape[0] else np.zeros(0)
+        rms = _rms_errors(rots, cens, image, objects, z, backend)
         if rots.shape[0] == 0 or not np.isfinite(rms.min()):
             raise ValueError(
                 "image_points: no P3P pose on the best triples has every point in front of "
