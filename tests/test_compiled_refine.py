@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 import pytest
 
-from resection import c_export, compiled_refine, resect, rotations
+from resection import _validation, c_export, compiled_refine, resect, rotations
 from resection.bench_resect import CAMERA, synthetic_view
 from resection.camera import solver_input
 
@@ -158,3 +158,60 @@ def test_extension_checks_buffer_sizes() -> None:
         ext.refine(image, objects[:4], 1.0, r, c, work, 5, 3, 1.0, 1e-9, 1e-9, 4)
     with pytest.raises(ValueError, match="work"):
         ext.refine(image, objects, 1.0, r, c, work[:3], 5, 3, 1.0, 1e-9, 1e-9, 4)
+
+
+@needs_backend
+@pytest.mark.parametrize("offset", [None, (4.5e5, 5.3e6, 300.0)])
+def test_candidate_errors_agree_with_numpy(offset) -> None:
+    view = synthetic_view(
+        300, np.random.default_rng(5), offset=None if offset is None else np.array(offset)
+    )
+    image, objects, z = _reduced(view)
+    rng = np.random.default_rng(6)
+    turns = [rotations.opk_to_matrix(rng.normal(scale=s, size=3)) for s in (0.0, 0.01, 0.1, 3.0)]
+    rots = np.stack([view.pose.rotation @ t for t in turns])
+    cens = view.pose.centre + rng.normal(scale=0.1, size=(4, 3))
+    ref = resect_module._rms_errors(rots, cens, image, objects, z, backend="numpy")
+    got = resect_module._rms_errors(rots, cens, image, objects, z)
+    assert np.array_equal(np.isinf(got), np.isinf(ref)) and np.isinf(ref).any()
+    finite = np.isfinite(ref)
+    # (numpy forms X R − X0 R, which cancels at map coordinates; C forms (X − X0) R)
+    rtol = 1e-12 if offset is None else 1e-7
+    assert np.allclose(got[finite], ref[finite], rtol=rtol, atol=0)
+
+
+@needs_backend
+@pytest.mark.parametrize("seed", range(4))
+def test_spread_bounds_are_the_numpy_ones_bit_for_bit(seed: int) -> None:
+    # extreme scales, coincident points and rays, non-finite entries: the same operations
+    rng = np.random.default_rng(seed)
+    for trial in range(150):
+        count, n = int(rng.integers(1, 4)), int(rng.choice([3, 4, 7, 50]))
+        e = rng.choice([-310, -300, -150, 0, 150, 300, 307], size=3)
+        image = rng.normal(size=(count, n, 2)) * 10.0 ** e[0]
+        objects = rng.normal(size=(count, n, 3)) * 10.0 ** e[1]
+        if trial % 5 == 0:
+            image[:, 0] = image[:, 1]
+        if trial % 7 == 0:
+            objects[:, 0] = objects[:, 1]
+        if trial % 11 == 0:
+            image[:, 2, 0] = np.inf
+        if trial % 13 == 0:
+            objects[:, 1, 2] = np.nan
+        z = np.abs(rng.normal(size=count)) * 10.0 ** e[2]
+        with np.errstate(all="ignore"):
+            t = image / z[:, None, None]
+            ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
+            length = _validation._norm_of(ray)
+            unit = [c / length for c in ray]
+            pick = np.unique(rng.integers(0, n, size=4))
+            ref = _validation._sine_bounds(unit, objects, pick, "numpy")
+            got = _validation._sine_bounds(unit, objects, pick, "auto")
+        for a, b in zip(got, ref, strict=True):
+            assert np.array_equal(a, b, equal_nan=True)
+        for a, b in zip(
+            _validation._spread_reasons(image, objects, z, "auto"),
+            _validation._spread_reasons(image, objects, z, "numpy"),
+            strict=True,
+        ):
+            assert np.array_equal(a[0], b[0])

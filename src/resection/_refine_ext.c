@@ -394,10 +394,110 @@ static PyObject *scores(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* numpy.maximum: NaN if either is NaN. */
+static double nan_max(double a, double b)
+{
+    return (a != a || b != b) ? NAN : (a > b ? a : b);
+}
+
+/* _validation._norm_of of a 3-vector: pre-scaled by the largest |component|, in numpy's
+ * operations (same rounding). */
+static double scaled_norm(const double p[3])
+{
+    const double big = nan_max(nan_max(fabs(p[0]), fabs(p[1])), fabs(p[2]));
+    const int positive = big > 0;
+    const double scale = positive ? big : 1.0;
+    double total = 0.0, u;
+    int k;
+    for (k = 0; k < 3; ++k) {
+        u = positive ? p[k] / scale : 0.0;
+        total = k == 0 ? u * u : total + u * u;
+    }
+    return big * sqrt(total);
+}
+
+/* The law-of-sines bounds of the spread rule (_validation._spread_reasons) for N problems of
+ * n points: dist (N, n) = min over the picked j of d_ij / sin(theta_ij) (inf where not
+ * defined), dmax (N,) the largest finite-or-inf d_ij seen. unit (N, n, 3) unit rays,
+ * objects (N, n, 3), pick (P,) point indices. */
+static void spread_bounds(Py_ssize_t nprob, Py_ssize_t n, Py_ssize_t npick, const double *unit,
+                          const double *objects, const long long *pick, double *dist,
+                          double *dmax)
+{
+    Py_ssize_t q, i, p;
+    double d3[3], c3[3], d, sine, bound;
+    for (q = 0; q < nprob; ++q) {
+        const double *un = unit + 3 * n * q, *ob = objects + 3 * n * q;
+        double top = 0.0;
+        for (i = 0; i < n; ++i) dist[n * q + i] = INFINITY;
+        for (p = 0; p < npick; ++p) {
+            const Py_ssize_t j = (Py_ssize_t)pick[p];
+            const double *a, *b = un + 3 * j;
+            for (i = 0; i < n; ++i) {
+                a = un + 3 * i;
+                d3[0] = ob[3 * i] - ob[3 * j];
+                d3[1] = ob[3 * i + 1] - ob[3 * j + 1];
+                d3[2] = ob[3 * i + 2] - ob[3 * j + 2];
+                d = scaled_norm(d3);
+                c3[0] = a[1] * b[2] - a[2] * b[1];
+                c3[1] = a[2] * b[0] - a[0] * b[2];
+                c3[2] = a[0] * b[1] - a[1] * b[0];
+                sine = scaled_norm(c3);
+                bound = d > 0 ? d / sine : INFINITY;
+                if (i == j || bound != bound) bound = INFINITY;
+                if (bound < dist[n * q + i]) dist[n * q + i] = bound;
+                d = isfinite(d) ? d : INFINITY;
+                if (d > top) top = d;
+            }
+        }
+        dmax[q] = top;
+    }
+}
+
+PyDoc_STRVAR(spread_doc,
+"spread(unit, objects, pick, dist, dmax, N, n, P)\n"
+"--\n\n"
+"The law-of-sines bounds of the spread rule: unit rays (N,n,3), objects (N,n,3) float64,\n"
+"pick (P,) int64 point indices; writes dist (N,n) and dmax (N,).");
+
+static PyObject *spread(PyObject *self, PyObject *args)
+{
+    static const char *names[5] = {"unit", "objects", "pick", "dist", "dmax"};
+    PyObject *obj[5];
+    Py_buffer view[5];
+    Py_ssize_t nprob, n, npick, sizes[5], j;
+    int k, ok = 1;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOnnn", &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &nprob,
+                          &n, &npick))
+        return NULL;
+    sizes[0] = sizes[1] = 24 * nprob * n, sizes[2] = 8 * npick, sizes[3] = 8 * nprob * n;
+    sizes[4] = 8 * nprob;
+    if (get_buffers(obj, view, names, sizes, 5, 3) < 0) return NULL;
+    for (j = 0; j < npick; ++j) {
+        const long long v = ((const long long *)view[2].buf)[j];
+        if (v < 0 || v >= n) ok = 0;
+    }
+    if (ok) {
+        Py_BEGIN_ALLOW_THREADS
+        spread_bounds(nprob, n, npick, (const double *)view[0].buf, (const double *)view[1].buf,
+                      (const long long *)view[2].buf, (double *)view[3].buf,
+                      (double *)view[4].buf);
+        Py_END_ALLOW_THREADS
+    }
+    for (k = 0; k < 5; ++k) PyBuffer_Release(&view[k]);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "pick: indices must be in [0, n)");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"refine", refine, METH_VARARGS, refine_doc},
     {"statistics", statistics, METH_VARARGS, statistics_doc},
     {"scores", scores, METH_VARARGS, scores_doc},
+    {"spread", spread, METH_VARARGS, spread_doc},
     {NULL, NULL, 0, NULL},
 };
 

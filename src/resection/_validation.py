@@ -29,6 +29,8 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from resection import compiled_refine
+
 Array = NDArray[np.float64]
 
 #: Largest ``threads`` of :func:`resection.p3p_batch` (each part is one OS thread).
@@ -208,29 +210,44 @@ def _cross(a: list[Array], b: list[Array]) -> list[Array]:
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
-def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array, str, str]]:
+def _sine_bounds(
+    unit: list[Array], objects: Array, pick: NDArray[np.int64], backend: str = "numpy"
+) -> tuple[Array, Array]:
+    """(dist (N, n), dmax (N,)) of the spread rule: the bound min_j d_ij / sin θ_ij of
+    |X_i − X0| over the picked points j (inf where none applies) and the largest d_ij seen
+    (inf if one is not finite), from the unit rays (components (N, n) each). With ``backend``
+    not "numpy", in C where it is built (:func:`resection.compiled_refine.spread_bounds`: the
+    same operations, hence the same rounding)."""
+    if backend != "numpy" and compiled_refine.available():
+        return compiled_refine.spread_bounds(np.stack(unit, axis=-1), objects, pick)
+    obj = [objects[..., k] for k in range(3)]
+    # all picked points j at once, axis 1 (the per-j operations of a loop over them: same
+    # rounding, and min/max are exact): d_ij and sin θ_ij (N, picks, n)
+    d = _norm_of([c[:, None, :] - c[:, pick, None] for c in obj])
+    sine = _norm_of(_cross([c[:, None, :] for c in unit], [c[:, pick, None] for c in unit]))
+    # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
+    bound = np.where(d > 0, d / sine, np.inf)
+    bound[:, np.arange(pick.size), pick] = np.inf
+    dist = np.where(np.isnan(bound), np.inf, bound).min(axis=1)
+    return dist, np.where(np.isfinite(d), d, np.inf).max(axis=(1, 2))
+
+
+def _spread_reasons(
+    image: Array, objects: Array, z: Array, backend: str = "numpy"
+) -> list[tuple[Array, str, str]]:
     """The spread rule on reduced image (N, n, 2), objects (N, n, 3), z (N,): a list of
-    (failed (N,) bool, argument, reason) — see :func:`spread_check`."""
+    (failed (N,) bool, argument, reason) — see :func:`spread_check` (``backend`` there)."""
     with np.errstate(all="ignore"):
         t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
         ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
         ray_len = _norm_of(ray)  # |v_i| / z ≥ 1
         unit = [c / ray_len for c in ray]
-        obj = [objects[..., k] for k in range(3)]
         n = image.shape[1]
         # the rays of the image's extreme points (all points when there are three): any other
         # point gives an upper bound of the distance, the farthest rays the best
         ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
         pick = np.unique(np.concatenate(ends)) if n > 3 else np.arange(n)
-        # all picked points j at once, axis 1 (the per-j operations of a loop over them:
-        # same rounding, and min/max are exact): d_ij and sin θ_ij (N, picks, n)
-        d = _norm_of([c[:, None, :] - c[:, pick, None] for c in obj])
-        sine = _norm_of(_cross([c[:, None, :] for c in unit], [c[:, pick, None] for c in unit]))
-        # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
-        bound = np.where(d > 0, d / sine, np.inf)
-        bound[:, np.arange(pick.size), pick] = np.inf
-        dist = np.where(np.isnan(bound), np.inf, bound).min(axis=1)  # bound of |X_i − X0|
-        dmax = np.where(np.isfinite(d), d, np.inf).max(axis=(1, 2))  # largest d_ij seen
+        dist, dmax = _sine_bounds(unit, objects, pick, backend)
         far = dist.max(axis=1)  # largest distance of an object point from the centre
         size = np.abs(objects).max(axis=(1, 2))
         centre = size + far  # bound of |X0| per coordinate
@@ -294,7 +311,7 @@ def spread_ok(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
     return ok
 
 
-def spread_check(image: Array, objects: Array, z: float) -> None:
+def spread_check(image: Array, objects: Array, z: float, backend: str = "numpy") -> None:
     """The spread rule for one problem (reduced image (n, 2), objects (n, 3), z): the pose
     the data describe must fit in float64, else ``ValueError`` naming the argument.
 
@@ -305,9 +322,10 @@ def spread_check(image: Array, objects: Array, z: float) -> None:
     |x − x0|/z, |y − y0|/z ≤ 2⁵⁰⁰ (eq. 12 squares them); every d_ij finite and the largest
     ≥ 2⁻¹⁰²²; max|X| + max D_i ≤ 2¹⁰²³ (the centre); D_i/|v_i| ≤ 2¹⁰²³ (the scale factors
     λ_i) and the extent of the object points over z ≤ 2¹⁰²³ (the solvers' unit of λ); and
-    d_max/(2 max|v_i|) · 2⁻²⁴ ≥ 2⁻¹⁰²² (the smallest λ a solution can have).
+    d_max/(2 max|v_i|) · 2⁻²⁴ ≥ 2⁻¹⁰²² (the smallest λ a solution can have). ``backend``
+    not "numpy": the bounds D_i in C where the extension is built (:func:`_sine_bounds`).
     """
-    reasons = _spread_reasons(image[None], objects[None], np.array([float(z)]))
+    reasons = _spread_reasons(image[None], objects[None], np.array([float(z)]), backend)
     for failed, name, why in reasons:
         if failed[0]:
             raise ValueError(f"{name}: {why}")

@@ -148,3 +148,15 @@ def mean_squared_errors(
         image.shape[0],
     )  # fmt: skip
     return out
+
+
+def spread_bounds(unit: Array, objects: Array, pick: NDArray[np.int64]) -> tuple[Array, Array]:
+    """The law-of-sines bounds of the spread rule (``_validation._sine_bounds``): dist (N, n)
+    and dmax (N,) from unit rays (N, n, 3), objects (N, n, 3) and the picked indices."""
+    module = _state()[0]
+    unit, objects = _c_array(unit), _c_array(objects)
+    pick = np.ascontiguousarray(pick, dtype=np.int64)
+    nprob, n = objects.shape[:2]
+    dist, dmax = np.empty((nprob, n)), np.empty(nprob)
+    module.spread(unit, objects, pick, dist, dmax, nprob, n, pick.size)
+    return dist, dmax

@@ -76,7 +76,7 @@ from resection.classical import (
     validate,
 )
 from resection.options import P3POptions
-from resection.solver import p3p_batch
+from resection.solver import solve_reduced
 
 Array = NDArray[np.float64]
 
@@ -175,7 +175,8 @@ def _candidates(
     options: P3POptions | None = None,
 ) -> tuple[Array, Array]:
     """All valid P3P poses of the triples: rotations (m, 3, 3), centres (m, 3)."""
-    res = p3p_batch(image[triples], objects[triples], z, backend=backend, options=options)
+    z_all = np.full(triples.shape[0], float(z))
+    res = solve_reduced(image[triples], objects[triples], z_all, backend, options)
     return res.rotation[res.valid], res.centre[res.valid]
 
 
@@ -304,7 +305,7 @@ def result_statistics(
     every point an inlier and ``backend`` not "numpy", residuals and AᵀA come from the
     compiled driver where it is built (:func:`resection.compiled_refine.statistics`)."""
     if backend != "numpy" and inliers.all() and compiled_refine.available():
-        opk = rotations.matrix_to_opk(rotation, tol=1e-6)
+        opk = rotations.opk_of(rotation)  # (a product of rotations: no check needed)
         out = compiled_refine.statistics(rotation, centre, opk, image, objects, z)
         if out is not None:
             residuals, lam, cost, normal = out
@@ -518,7 +519,7 @@ def resect(
         camera, image_points, camera_constant, principal_point
     )
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
-    _validation.spread_check(image, objects, z)
+    _validation.spread_check(image, objects, z, backend)
     n = image.shape[0]
     ransac = _validation.flag(ransac, "ransac")
     refine_pose = _validation.flag(refine_pose, "refine_pose")

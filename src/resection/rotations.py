@@ -378,7 +378,12 @@ def matrix_to_opk(rotation: ArrayLike, *, tol: float = ORTHONORMALITY_TOLERANCE)
     R_X(ω)ᵀ R = R_Y(φ) R_Z(κ) with the ω actually chosen, so the three angles reproduce R
     even at gimbal lock (φ = ±90°), where only ω ± κ is determined.
     """
-    r = _rotation(rotation, "rotation", tol)
+    return opk_of(_rotation(rotation, "rotation", tol))
+
+
+def opk_of(r: Array) -> Array:
+    """:func:`matrix_to_opk` of rotation matrices ``r`` (..., 3, 3) already known to be
+    rotations (no checks: for the solvers' own results)."""
     # + 0.0 turns −0.0 into 0.0 so that exact gimbal lock gives ω = 0 rather than π.
     omega = np.arctan2(-r[..., 1, 2] + 0.0, r[..., 2, 2] + 0.0)
     phi = np.arctan2(r[..., 0, 2], np.hypot(r[..., 0, 0], r[..., 0, 1]))

@@ -918,6 +918,25 @@ def _solve_with(
     return _solve(image, objects, z, options)
 
 
+def solve_reduced(
+    image: Array,
+    objects: Array,
+    z: Array,
+    backend: str = "auto",
+    options: P3POptions | None = None,
+    threads: int = 1,
+) -> P3PBatch:
+    """:func:`p3p_batch` of checked input — finite float64 reduced image (N, 3, 2), objects
+    (N, 3, 3), z (N,) > 0 — without ``problem`` (the solvers' own call: no second check)."""
+    res = _solve_with(backend, image, objects, z, resolve(options), threads)
+    bad = degenerate(image, objects, z)
+    if bad.any():  # refused by p3p: no valid solution here
+        res.valid[bad] = False
+        for values in (res.rotation, res.centre, res.scales):
+            values[bad] = 0.0
+    return _validation.screened(res, image, objects, z)
+
+
 def p3p_batch(
     image_points: ArrayLike,
     object_points: ArrayLike,
@@ -954,13 +973,7 @@ def p3p_batch(
         raise ValueError("camera_constant: must be positive")
     pp = _per_problem(principal_point, "principal_point", n, (2,))
     reduced = image - pp[:, None, :] if pp.any() else image  # (no copy for x0 = y0 = 0)
-    res = _solve_with(backend, reduced, objects, z, opts, threads)
-    bad = degenerate(reduced, objects, z)
-    if bad.any():  # refused by p3p: no valid solution here
-        res.valid[bad] = False
-        for values in (res.rotation, res.centre, res.scales):
-            values[bad] = 0.0
-    res = _validation.screened(res, reduced, objects, z)
+    res = solve_reduced(reduced, objects, z, backend, opts, threads)
     # a private copy for point_at_centre, computed when asked for (the caller may overwrite
     # its arrays before asking)
     return dataclasses.replace(res, problem=(reduced.copy(), objects.copy(), z.copy()))
