@@ -215,3 +215,25 @@ def test_spread_bounds_are_the_numpy_ones_bit_for_bit(seed: int) -> None:
             strict=True,
         ):
             assert np.array_equal(a[0], b[0])
+
+
+@needs_backend
+@pytest.mark.parametrize("seed", range(3))
+def test_triple_scores_are_the_numpy_ones_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for trial in range(40):
+        n = int(rng.choice([4, 10, 200]))
+        image = rng.normal(size=(n, 2)) * 10.0 ** rng.choice([-100, 0, 100])
+        objects = rng.normal(size=(n, 3)) * 10.0 ** rng.choice([-200, 0, 200])
+        if trial % 4 == 0:
+            objects[:, 2] = 2.0 * objects[:, 0] + 1.0  # a plane
+        if trial % 5 == 0:
+            objects[3] = objects[1]
+            objects[2] = 2.0 * objects[1] - objects[0]  # a collinear triple
+        z = 10.0 ** rng.uniform(-50, 50)
+        triples = resect_module._all_triples(n, rng)
+        ref = resect_module.triple_scores(image, objects, z, triples, "numpy")
+        got = resect_module.triple_scores(image, objects, z, triples, "auto")
+        assert np.array_equal(got, ref)
+        if trial % 5 == 0 and n < 200:  # (all triples: the collinear one among them)
+            assert (ref < 0).any()

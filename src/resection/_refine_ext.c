@@ -493,11 +493,74 @@ static PyObject *spread(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* resect.triple_scores: the image-triangle area (units of z^2) of each triple, -1 where the
+ * object triangle of the unit-scaled points has area <= threshold; numpy's operations. */
+static void score_triples(Py_ssize_t m, const double *image, double z, const double *unit,
+                          const long long *triples, double threshold, double *out)
+{
+    Py_ssize_t t;
+    int k;
+    for (t = 0; t < m; ++t) {
+        const long long *ix = triples + 3 * t;
+        double v[3][2], e1[3], e2[3], x[3], area, oa;
+        int q;
+        for (q = 0; q < 3; ++q)
+            for (k = 0; k < 2; ++k) v[q][k] = image[2 * ix[q] + k] / z;
+        area = 0.5 * fabs((v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) -
+                          (v[1][1] - v[0][1]) * (v[2][0] - v[0][0]));
+        for (k = 0; k < 3; ++k) {
+            e1[k] = unit[3 * ix[1] + k] - unit[3 * ix[0] + k];
+            e2[k] = unit[3 * ix[2] + k] - unit[3 * ix[0] + k];
+        }
+        x[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        x[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        x[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        oa = 0.5 * sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        out[t] = oa > threshold ? area : -1.0;
+    }
+}
+
+PyDoc_STRVAR(triples_doc,
+"triples(image, z, unit, triples, threshold, out, n, m)\n"
+"--\n\n"
+"resect.triple_scores: image (n,2), unit-scaled centred objects (n,3) float64, triples\n"
+"(m,3) int64 indices in [0, n); writes out (m,).");
+
+static PyObject *triples(PyObject *self, PyObject *args)
+{
+    static const char *names[4] = {"image", "unit", "triples", "out"};
+    PyObject *obj[4];
+    Py_buffer view[4];
+    Py_ssize_t n, m, sizes[4], j;
+    double z, threshold;
+    int k, ok = 1;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OdOOdOnn", &obj[0], &z, &obj[1], &obj[2], &threshold, &obj[3],
+                          &n, &m))
+        return NULL;
+    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 24 * m, sizes[3] = 8 * m;
+    if (get_buffers(obj, view, names, sizes, 4, 3) < 0) return NULL;
+    for (j = 0; j < 3 * m; ++j) {
+        const long long v = ((const long long *)view[2].buf)[j];
+        if (v < 0 || v >= n) ok = 0;
+    }
+    if (ok)
+        score_triples(m, (const double *)view[0].buf, z, (const double *)view[1].buf,
+                      (const long long *)view[2].buf, threshold, (double *)view[3].buf);
+    for (k = 0; k < 4; ++k) PyBuffer_Release(&view[k]);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "triples: indices must be in [0, n)");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"refine", refine, METH_VARARGS, refine_doc},
     {"statistics", statistics, METH_VARARGS, statistics_doc},
     {"scores", scores, METH_VARARGS, scores_doc},
     {"spread", spread, METH_VARARGS, spread_doc},
+    {"triples", triples, METH_VARARGS, triples_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -160,3 +160,18 @@ def spread_bounds(unit: Array, objects: Array, pick: NDArray[np.int64]) -> tuple
     dist, dmax = np.empty((nprob, n)), np.empty(nprob)
     module.spread(unit, objects, pick, dist, dmax, nprob, n, pick.size)
     return dist, dmax
+
+
+def triple_scores(
+    image: Array, z: float, unit: Array, triples: NDArray[np.int64], threshold: float
+) -> Array:
+    """``resect.triple_scores`` in C (the same operations): image-triangle areas (m,), −1
+    where the triangle of the unit-scaled object points ``unit`` has area ≤ ``threshold``."""
+    module = _state()[0]
+    triples = np.ascontiguousarray(triples, dtype=np.int64)
+    out = np.empty(triples.shape[0])
+    module.triples(
+        _c_array(image), float(z), _c_array(unit), triples, float(threshold), out,
+        image.shape[0], triples.shape[0],
+    )  # fmt: skip
+    return out

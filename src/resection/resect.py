@@ -121,9 +121,20 @@ def _errors(rotation: Array, centre: Array, image: Array, objects: Array, z: flo
 # ----------------------------------------------------------------------------- triples
 
 
-def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.int64]) -> Array:
+def triple_scores(
+    image: Array, objects: Array, z: float, triples: NDArray[np.int64], backend: str = "numpy"
+) -> Array:
     """Image-triangle area (units of z²) of each triple; −1 where the object points are
-    (nearly) collinear (object-triangle area ≤ 1e-9 × squared object spread)."""
+    (nearly) collinear (object-triangle area ≤ 1e-9 × squared object spread). ``backend`` not
+    "numpy": the per-triple arithmetic in C where it is built (the same operations)."""
+    # the area test is scale-free: on points centred and divided by their largest offset, so
+    # that neither 1e-200- nor 1e200-sized coordinates under- or overflow in the products
+    centred = objects - objects.mean(axis=0)
+    big = np.abs(centred).max()
+    unit = centred / (big if big > 0 else 1.0)
+    threshold = 1e-9 * object_spread(unit) ** 2
+    if backend != "numpy" and compiled_refine.available():
+        return compiled_refine.triple_scores(image, z, unit, triples, threshold)
     # component by component (numpy's per-call cost on length-2 and -3 last axes is that of
     # far larger arrays); the operations, hence the rounding, of the vector form
     i0, i1, i2 = triples[:, 0], triples[:, 1], triples[:, 2]
@@ -131,11 +142,6 @@ def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.in
     d1 = [c[i1] - c[i0] for c in v]
     d2 = [c[i2] - c[i0] for c in v]
     area = 0.5 * np.abs(d1[0] * d2[1] - d1[1] * d2[0])
-    # the area test is scale-free: on points centred and divided by their largest offset, so
-    # that neither 1e-200- nor 1e200-sized coordinates under- or overflow in the products
-    centred = objects - objects.mean(axis=0)
-    big = np.abs(centred).max()
-    unit = centred / (big if big > 0 else 1.0)
     o = [unit[:, k] for k in range(3)]
     e1 = [c[i1] - c[i0] for c in o]
     e2 = [c[i2] - c[i0] for c in o]
@@ -145,8 +151,7 @@ def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.in
         e1[0] * e2[1] - e1[1] * e2[0],
     ]
     oa = 0.5 * np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-    spread = object_spread(unit) ** 2
-    return np.where(oa > 1e-9 * spread, area, -1.0)
+    return np.where(oa > threshold, area, -1.0)
 
 
 def _all_triples(n: int, rng: np.random.Generator) -> NDArray[np.int64]:
@@ -396,7 +401,7 @@ def _ransac_search(
         count = min(CHUNK, max_draws - draws)
         triples = _random_triples(n, count, rng)
         draws += count
-        triples = triples[triple_scores(image, objects, z, triples) > 0]
+        triples = triples[triple_scores(image, objects, z, triples, backend) > 0]
         rots, cens = _candidates(image, objects, z, triples, backend, options)
         if rots.shape[0] > PRESCORE_KEEP and n > 2 * PRESCORE_POINTS:
             # preemptive scoring: all candidates on a fixed random subset of the points, the
@@ -554,7 +559,7 @@ def resect(
             )
     else:
         triples = _all_triples(n, rng)
-        score = triple_scores(image, objects, z, triples)
+        score = triple_scores(image, objects, z, triples, backend)
         order = np.argsort(-score, kind="stable")
         best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
         rots, cens = _candidates(image, objects, z, best_triples, backend, options)
