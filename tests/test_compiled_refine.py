@@ -209,6 +209,12 @@ def test_spread_bounds_are_the_numpy_ones_bit_for_bit(seed: int) -> None:
             got = _validation._sine_bounds(unit, objects, pick, "auto")
         for a, b in zip(got, ref, strict=True):
             assert np.array_equal(a, b, equal_nan=True)
+        if count == 1:  # one problem: the whole C part of the rule
+            with np.errstate(all="ignore"):
+                c_terms = compiled_refine.spread_terms(image, objects, z)
+                numpy_terms = _validation._spread_terms(image, objects, z)
+            for a, b in zip(c_terms, numpy_terms, strict=True):
+                assert np.array_equal(a, b, equal_nan=True)
         for a, b in zip(
             _validation._spread_reasons(image, objects, z, "auto"),
             _validation._spread_reasons(image, objects, z, "numpy"),

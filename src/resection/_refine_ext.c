@@ -493,6 +493,80 @@ static PyObject *spread(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* numpy's argmin (sign 1) or argmax (sign -1) of x[0], x[2], ..., x[2(n-1)]: the first
+ * extreme value, or the first NaN. */
+static Py_ssize_t arg_extreme(const double *x, Py_ssize_t n, int sign)
+{
+    Py_ssize_t i, best = 0;
+    if (x[0] != x[0]) return 0;
+    for (i = 1; i < n; ++i) {
+        const double v = x[2 * i];
+        if (v != v) return i;
+        if (sign > 0 ? v < x[2 * best] : v > x[2 * best]) best = i;
+    }
+    return best;
+}
+
+/* The C part of the spread rule for one problem (_validation._spread_reasons): tangents
+ * t = image / z (scratch + 3n), |v_i| / z (ray_len), the unit rays (scratch), the picked
+ * points (the image's extreme ones, all for n <= 3), the bounds dist and dmax; returns
+ * max |t|. scratch holds 5n doubles. */
+static double spread_terms_of(Py_ssize_t n, const double *image, const double *objects,
+                              double z, double *ray_len, double *scratch, double *dist,
+                              double *dmax)
+{
+    double *unit = scratch, *t = scratch + 3 * n, ray[3], tangent = 0.0;
+    long long pick[4];
+    Py_ssize_t i, npick = 0, ends[4];
+    int k, q, seen;
+    for (i = 0; i < n; ++i) {
+        t[2 * i] = image[2 * i] / z, t[2 * i + 1] = image[2 * i + 1] / z;
+        tangent = nan_max(nan_max(tangent, fabs(t[2 * i])), fabs(t[2 * i + 1]));
+        ray[0] = t[2 * i], ray[1] = t[2 * i + 1], ray[2] = -1.0;
+        ray_len[i] = scaled_norm(ray);
+        for (k = 0; k < 3; ++k) unit[3 * i + k] = ray[k] / ray_len[i];
+    }
+    ends[0] = arg_extreme(t, n, 1), ends[1] = arg_extreme(t + 1, n, 1);
+    ends[2] = arg_extreme(t, n, -1), ends[3] = arg_extreme(t + 1, n, -1);
+    for (i = 0; i < n; ++i) { /* sorted and unique, as np.unique; all points for n <= 3 */
+        for (seen = n <= 3, q = 0; q < 4; ++q) seen |= ends[q] == i;
+        if (seen) pick[npick++] = (long long)i;
+    }
+    spread_bounds(1, n, npick, unit, objects, pick, dist, dmax);
+    return tangent;
+}
+
+PyDoc_STRVAR(spread_terms_doc,
+"spread_terms(image, objects, z, ray_len, scratch, dist, n) -> (dmax, tangent)\n"
+"--\n\n"
+"The spread rule's terms of one problem: image (n,2), objects (n,3) float64; writes\n"
+"ray_len (n,) = |v_i|/z and dist (n,) (scratch: 5n float64); returns the largest object\n"
+"distance seen and max |t|.");
+
+static PyObject *spread_terms(PyObject *self, PyObject *args)
+{
+    static const char *names[5] = {"image", "objects", "ray_len", "scratch", "dist"};
+    PyObject *obj[5];
+    Py_buffer view[5];
+    Py_ssize_t n, sizes[5];
+    double z, dmax = 0.0, tangent;
+    int k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOOOn", &obj[0], &obj[1], &z, &obj[2], &obj[3], &obj[4], &n))
+        return NULL;
+    if (n < 1) {
+        PyErr_SetString(PyExc_ValueError, "n: at least one point");
+        return NULL;
+    }
+    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 8 * n, sizes[3] = 40 * n, sizes[4] = 8 * n;
+    if (get_buffers(obj, view, names, sizes, 5, 2) < 0) return NULL;
+    tangent = spread_terms_of(n, (const double *)view[0].buf, (const double *)view[1].buf, z,
+                              (double *)view[2].buf, (double *)view[3].buf,
+                              (double *)view[4].buf, &dmax);
+    for (k = 0; k < 5; ++k) PyBuffer_Release(&view[k]);
+    return Py_BuildValue("dd", dmax, tangent);
+}
+
 /* resect.triple_scores: the image-triangle area (units of z^2) of each triple, -1 where the
  * object triangle of the unit-scaled points has area <= threshold; numpy's operations. */
 static void score_triples(Py_ssize_t m, const double *image, double z, const double *unit,
@@ -560,6 +634,7 @@ static PyMethodDef methods[] = {
     {"statistics", statistics, METH_VARARGS, statistics_doc},
     {"scores", scores, METH_VARARGS, scores_doc},
     {"spread", spread, METH_VARARGS, spread_doc},
+    {"spread_terms", spread_terms, METH_VARARGS, spread_terms_doc},
     {"triples", triples, METH_VARARGS, triples_doc},
     {NULL, NULL, 0, NULL},
 };

@@ -232,22 +232,33 @@ def _sine_bounds(
     return dist, np.where(np.isfinite(d), d, np.inf).max(axis=(1, 2))
 
 
+def _spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, Array, Array]:
+    """(|v_i| / z (N, n), the bounds dist (N, n) and dmax (N,) of :func:`_sine_bounds`, the
+    largest |tangent| (N,)) of the spread rule; within ``np.errstate(all="ignore")``. For one
+    problem :func:`resection.compiled_refine.spread_terms` does the same in C."""
+    t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
+    ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
+    ray_len = _norm_of(ray)  # |v_i| / z ≥ 1
+    unit = [c / ray_len for c in ray]
+    # the rays of the image's extreme points (all points when there are three): any other
+    # point gives an upper bound of the distance, the farthest rays the best
+    ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
+    pick = np.unique(np.concatenate(ends)) if image.shape[1] > 3 else np.arange(image.shape[1])
+    dist, dmax = _sine_bounds(unit, objects, pick)
+    return ray_len, dist, dmax, np.abs(t).max(axis=(1, 2))
+
+
 def _spread_reasons(
     image: Array, objects: Array, z: Array, backend: str = "numpy"
 ) -> list[tuple[Array, str, str]]:
     """The spread rule on reduced image (N, n, 2), objects (N, n, 3), z (N,): a list of
     (failed (N,) bool, argument, reason) — see :func:`spread_check` (``backend`` there)."""
     with np.errstate(all="ignore"):
-        t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
-        ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
-        ray_len = _norm_of(ray)  # |v_i| / z ≥ 1
-        unit = [c / ray_len for c in ray]
         n = image.shape[1]
-        # the rays of the image's extreme points (all points when there are three): any other
-        # point gives an upper bound of the distance, the farthest rays the best
-        ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
-        pick = np.unique(np.concatenate(ends)) if n > 3 else np.arange(n)
-        dist, dmax = _sine_bounds(unit, objects, pick, backend)
+        if backend != "numpy" and image.shape[0] == 1 and compiled_refine.available():
+            ray_len, dist, dmax, tangent = compiled_refine.spread_terms(image, objects, z)
+        else:
+            ray_len, dist, dmax, tangent = _spread_terms(image, objects, z)
         far = dist.max(axis=1)  # largest distance of an object point from the centre
         size = np.abs(objects).max(axis=(1, 2))
         centre = size + far  # bound of |X0| per coordinate
@@ -259,7 +270,6 @@ def _spread_reasons(
         centroid = (objects * (1.0 / n)).sum(axis=1, keepdims=True)  # (no overflow at 1e308)
         extent = np.abs(objects - centroid).max(axis=(1, 2))
         unit_ratio = _log2(extent) - _log2(z)
-        tangent = np.abs(t).max(axis=(1, 2))
         small_z = z < TINY
     return [
         (small_z, "camera_constant", f"below the smallest normal float64 ({TINY:.3g})"),

@@ -175,3 +175,15 @@ def triple_scores(
         image.shape[0], triples.shape[0],
     )  # fmt: skip
     return out
+
+
+def spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, Array, Array]:
+    """``_validation._spread_terms`` of one problem (image (1, n, 2), objects (1, n, 3), z
+    (1,)) in C, the same operations: (|v_i| / z (1, n), dist (1, n), dmax (1,), max |t| (1,))."""
+    module = _state()[0]
+    n = image.shape[1]
+    ray_len, dist, scratch = np.empty((1, n)), np.empty((1, n)), np.empty(5 * n)
+    dmax, tangent = module.spread_terms(
+        _c_array(image), _c_array(objects), float(z[0]), ray_len, scratch, dist, n
+    )
+    return ray_len, dist, np.array([dmax]), np.array([tangent])
