@@ -243,3 +243,29 @@ def test_triple_scores_are_the_numpy_ones_bit_for_bit(seed: int) -> None:
         assert np.array_equal(got, ref)
         if trial % 5 == 0 and n < 200:  # (all triples: the collinear one among them)
             assert (ref < 0).any()
+
+
+@needs_backend
+@pytest.mark.parametrize("seed", range(3))
+def test_degenerate_is_the_numpy_test_bit_for_bit(seed: int) -> None:
+    solver = importlib.import_module("resection.solver")
+    rng = np.random.default_rng(seed)
+    for trial in range(60):
+        count = 40
+        image = rng.normal(size=(count, 3, 2)) * 10.0 ** rng.choice([-300, 0, 300])
+        objects = rng.normal(size=(count, 3, 3)) * 10.0 ** rng.choice([-300, 0, 300])
+        z = np.abs(rng.normal(size=count)) * 10.0 ** rng.choice([-300, 0, 300])
+        kind = trial % 5
+        if kind == 0:
+            image[:, 1] = image[:, 0]  # coincident image points
+        elif kind == 1:
+            objects[:, 2] = 2.0 * objects[:, 1] - objects[:, 0]  # collinear object points
+        elif kind == 2:
+            image[:, 2] = image[:, 1] * (1.0 + 1e-16)  # (nearly) parallel rays
+        elif kind == 3:
+            image[::3, 0, 0] = np.nan
+            objects[::5, 1, 1] = np.inf
+        with np.errstate(all="ignore"):
+            ref = solver.degenerate(image, objects, z)
+        got = compiled_refine.degenerate(image, objects, z, solver.PARALLEL)
+        assert np.array_equal(got, ref)

@@ -567,6 +567,80 @@ static PyObject *spread_terms(PyObject *self, PyObject *args)
     return Py_BuildValue("dd", dmax, tangent);
 }
 
+/* solver._unit_rows of one vector: pre-scaled by its largest |component|, normalised. */
+static void unit_row(const double v[3], double out[3])
+{
+    const double big = nan_max(nan_max(fabs(v[0]), fabs(v[1])), fabs(v[2]));
+    double w[3], norm;
+    int k;
+    for (k = 0; k < 3; ++k) w[k] = v[k] / big;
+    norm = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    for (k = 0; k < 3; ++k) out[k] = w[k] / norm;
+}
+
+/* solver._sine_rows of one pair: |a x b|. */
+static double sine_row(const double a[3], const double b[3])
+{
+    const double c0 = a[1] * b[2] - a[2] * b[1];
+    const double c1 = a[2] * b[0] - a[0] * b[2];
+    const double c2 = a[0] * b[1] - a[1] * b[0];
+    return sqrt(c0 * c0 + c1 * c1 + c2 * c2);
+}
+
+/* solver.degenerate of one P3P problem (the same tests in the same operations): coincident
+ * image or object points, collinear object points, rays closer than `parallel`. */
+static int degenerate_one(const double im[6], const double ob[9], double z, double parallel)
+{
+    static const int pairs[3][2] = {{0, 1}, {1, 2}, {2, 0}};
+    double d[2][3], e[3], v[3][3], ray[3];
+    int p, i, j, k, bad = 0;
+    for (p = 0; p < 3; ++p) {
+        i = pairs[p][0], j = pairs[p][1];
+        bad |= im[2 * i] == im[2 * j] && im[2 * i + 1] == im[2 * j + 1];
+        bad |= ob[3 * i] == ob[3 * j] && ob[3 * i + 1] == ob[3 * j + 1] &&
+               ob[3 * i + 2] == ob[3 * j + 2];
+    }
+    for (i = 0; i < 2; ++i) {
+        for (k = 0; k < 3; ++k) e[k] = ob[3 * (i + 1) + k] - ob[k];
+        unit_row(e, d[i]);
+    }
+    bad |= !(sine_row(d[0], d[1]) > 1e-12);
+    for (i = 0; i < 3; ++i) {
+        ray[0] = im[2 * i] / z, ray[1] = im[2 * i + 1] / z, ray[2] = -1.0;
+        unit_row(ray, v[i]);
+    }
+    for (p = 0; p < 3; ++p) bad |= !(sine_row(v[pairs[p][0]], v[pairs[p][1]]) > parallel);
+    return bad;
+}
+
+PyDoc_STRVAR(degenerate_doc,
+"degenerate(image, objects, z, parallel, out, N)\n"
+"--\n\n"
+"solver.degenerate: image (N,3,2), objects (N,3,3), z (N,) float64; writes out (N,)\n"
+"float64 (1.0 degenerate, 0.0 not).");
+
+static PyObject *degenerate(PyObject *self, PyObject *args)
+{
+    static const char *names[4] = {"image", "objects", "z", "out"};
+    PyObject *obj[4];
+    Py_buffer view[4];
+    Py_ssize_t nprob, sizes[4], q;
+    double parallel;
+    int k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOdOn", &obj[0], &obj[1], &obj[2], &parallel, &obj[3], &nprob))
+        return NULL;
+    sizes[0] = 48 * nprob, sizes[1] = 72 * nprob, sizes[2] = 8 * nprob, sizes[3] = 8 * nprob;
+    if (get_buffers(obj, view, names, sizes, 4, 3) < 0) return NULL;
+    for (q = 0; q < nprob; ++q)
+        ((double *)view[3].buf)[q] =
+            degenerate_one((const double *)view[0].buf + 6 * q,
+                           (const double *)view[1].buf + 9 * q,
+                           ((const double *)view[2].buf)[q], parallel);
+    for (k = 0; k < 4; ++k) PyBuffer_Release(&view[k]);
+    Py_RETURN_NONE;
+}
+
 /* resect.triple_scores: the image-triangle area (units of z^2) of each triple, -1 where the
  * object triangle of the unit-scaled points has area <= threshold; numpy's operations. */
 static void score_triples(Py_ssize_t m, const double *image, double z, const double *unit,
@@ -636,6 +710,7 @@ static PyMethodDef methods[] = {
     {"spread", spread, METH_VARARGS, spread_doc},
     {"spread_terms", spread_terms, METH_VARARGS, spread_terms_doc},
     {"triples", triples, METH_VARARGS, triples_doc},
+    {"degenerate", degenerate, METH_VARARGS, degenerate_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -187,3 +187,14 @@ def spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, 
         _c_array(image), _c_array(objects), float(z[0]), ray_len, scratch, dist, n
     )
     return ray_len, dist, np.array([dmax]), np.array([tangent])
+
+
+def degenerate(image: Array, objects: Array, z: Array, parallel: float) -> NDArray[np.bool_]:
+    """``solver.degenerate`` in C (the same tests in the same operations): (N,) the P3P
+    problems (image (N, 3, 2), objects (N, 3, 3), z (N,)) that ``p3p`` refuses."""
+    module = _state()[0]
+    out = np.empty(image.shape[0])
+    module.degenerate(
+        _c_array(image), _c_array(objects), _c_array(z), float(parallel), out, image.shape[0]
+    )
+    return out != 0.0

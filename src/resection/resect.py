@@ -162,13 +162,14 @@ def _all_triples(n: int, rng: np.random.Generator) -> NDArray[np.int64]:
 
 def _random_triples(n: int, count: int, rng: np.random.Generator) -> NDArray[np.int64]:
     """``count`` random triples of distinct indices (rows with a repeated index are redrawn)."""
-    out = np.zeros((0, 3), dtype=np.int64)
-    while out.shape[0] < count:
+    parts, have = [], 0
+    while have < count:
         draw = rng.integers(0, n, (2 * count, 3))
         distinct = (draw[:, 0] != draw[:, 1]) & (draw[:, 1] != draw[:, 2])
         distinct &= draw[:, 0] != draw[:, 2]
-        out = np.concatenate([out, draw[distinct]])
-    return out[:count]
+        parts.append(draw.take(np.flatnonzero(distinct), axis=0))  # (a 2-d mask is slower)
+        have += parts[-1].shape[0]
+    return (parts[0] if len(parts) == 1 else np.concatenate(parts))[:count]
 
 
 def _candidates(

@@ -90,7 +90,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import _validation, compiled
+from resection import _validation, compiled, compiled_refine
 from resection._generated import kernels as k
 from resection._generated.constants import (  # shared with the C driver
     ACCEPT_STEP_TOLERANCE,
@@ -929,7 +929,10 @@ def solve_reduced(
     """:func:`p3p_batch` of checked input — finite float64 reduced image (N, 3, 2), objects
     (N, 3, 3), z (N,) > 0 — without ``problem`` (the solvers' own call: no second check)."""
     res = _solve_with(backend, image, objects, z, resolve(options), threads)
-    bad = degenerate(image, objects, z)
+    if backend != "numpy" and compiled_refine.available():
+        bad = compiled_refine.degenerate(image, objects, z, PARALLEL)  # (the same tests)
+    else:
+        bad = degenerate(image, objects, z)
     if bad.any():  # refused by p3p: no valid solution here
         res.valid[bad] = False
         for values in (res.rotation, res.centre, res.scales):
