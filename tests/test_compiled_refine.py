@@ -269,3 +269,19 @@ def test_degenerate_is_the_numpy_test_bit_for_bit(seed: int) -> None:
             ref = solver.degenerate(image, objects, z)
         got = compiled_refine.degenerate(image, objects, z, solver.PARALLEL)
         assert np.array_equal(got, ref)
+
+
+@needs_backend
+def test_cofactor_is_the_inverse_or_hands_over_to_pinv() -> None:
+    rng = np.random.default_rng(2)
+    a = rng.normal(size=(40, 6)) * np.array([1e-3, 1.0, 1e3, 1.0, 1e2, 1e-2])
+    normal = a.T @ a
+    got = compiled_refine.cofactor(normal)
+    assert got is not None
+    outer = np.outer(np.sqrt(np.diag(normal)), np.sqrt(np.diag(normal)))
+    ref = np.linalg.pinv(normal / outer) / outer  # (equilibrated, as classical.precision)
+    assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+    a[:, 5] = a[:, 4]  # rank 5: the pseudo-inverse is the answer
+    assert compiled_refine.cofactor(a.T @ a) is None
+    normal[2, 2] = np.nan
+    assert compiled_refine.cofactor(normal) is None

@@ -340,6 +340,72 @@ static PyObject *statistics(PyObject *self, PyObject *args)
     return PyFloat_FromDouble(cost);
 }
 
+/* Q = N^-1 for the symmetric 6x6 N, equilibrated by sqrt(diag N) (as classical.precision)
+ * and inverted through its Cholesky factor. Returns 0 (the caller takes numpy's pinv) where
+ * N is not finite, a diagonal entry is <= 1e-280 or a pivot of the equilibrated matrix is
+ * <= `pivot` (near rank deficiency, where the pseudo-inverse is the answer). */
+static int cholesky_inverse(const double nm[36], double pivot, double q[36])
+{
+    double a[6][6], l[6][6] = {{0}}, w[6][6] = {{0}}, norms[6], t;
+    int i, j, k;
+    for (i = 0; i < 36; ++i)
+        if (!isfinite(nm[i])) return 0;
+    for (i = 0; i < 6; ++i) {
+        if (!(nm[7 * i] > 1e-280)) return 0;
+        norms[i] = sqrt(nm[7 * i]);
+    }
+    for (i = 0; i < 6; ++i)
+        for (j = 0; j < 6; ++j) a[i][j] = nm[6 * i + j] / (norms[i] * norms[j]);
+    for (j = 0; j < 6; ++j) { /* A = L L^T */
+        t = a[j][j];
+        for (k = 0; k < j; ++k) t -= l[j][k] * l[j][k];
+        if (!(t > pivot)) return 0;
+        l[j][j] = sqrt(t);
+        for (i = j + 1; i < 6; ++i) {
+            t = a[i][j];
+            for (k = 0; k < j; ++k) t -= l[i][k] * l[j][k];
+            l[i][j] = t / l[j][j];
+        }
+    }
+    for (j = 0; j < 6; ++j) /* W = L^-1, column by column */
+        for (i = j; i < 6; ++i) {
+            t = i == j ? 1.0 : 0.0;
+            for (k = j; k < i; ++k) t -= l[i][k] * w[k][j];
+            w[i][j] = t / l[i][i];
+        }
+    for (i = 0; i < 6; ++i) /* Q = W^T W, back in the unequilibrated units */
+        for (j = 0; j < 6; ++j) {
+            t = 0.0;
+            for (k = i > j ? i : j; k < 6; ++k) t += w[k][i] * w[k][j];
+            q[6 * i + j] = t / (norms[i] * norms[j]);
+        }
+    return 1;
+}
+
+PyDoc_STRVAR(cofactor_doc,
+"cofactor(normal, pivot, out) -> ok\n"
+"--\n\n"
+"The inverse (6,6) of the symmetric normal matrix (6,6), equilibrated by its diagonal and\n"
+"inverted by Cholesky, into out; False (out undefined) where the numpy pseudo-inverse must\n"
+"be taken: not finite, a diagonal entry <= 1e-280, or a pivot <= `pivot`.");
+
+static PyObject *cofactor(PyObject *self, PyObject *args)
+{
+    static const char *names[2] = {"normal", "out"};
+    static const Py_ssize_t sizes[2] = {288, 288};
+    PyObject *obj[2];
+    Py_buffer view[2];
+    double pivot;
+    int ok;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OdO", &obj[0], &pivot, &obj[1])) return NULL;
+    if (get_buffers(obj, view, names, sizes, 2, 1) < 0) return NULL;
+    ok = cholesky_inverse((const double *)view[0].buf, pivot, (double *)view[1].buf);
+    PyBuffer_Release(&view[0]);
+    PyBuffer_Release(&view[1]);
+    return PyBool_FromLong(ok);
+}
+
 /* Mean squared reprojection error of every pose k < m over all points (INFINITY where a
  * point is behind the camera or an error is not finite), as the mean over
  * resect._squared_errors. */
@@ -711,6 +777,7 @@ static PyMethodDef methods[] = {
     {"spread_terms", spread_terms, METH_VARARGS, spread_terms_doc},
     {"triples", triples, METH_VARARGS, triples_doc},
     {"degenerate", degenerate, METH_VARARGS, degenerate_doc},
+    {"cofactor", cofactor, METH_VARARGS, cofactor_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -225,15 +225,18 @@ def precision(residuals: Array, jac: Array) -> tuple[float | None, Array | None]
 
 
 def precision_from_normal(
-    sum_of_squares: float, points: int, normal: Array
+    sum_of_squares: float, points: int, normal: Array, inverse: Array | None = None
 ) -> tuple[float | None, Array | None]:
     """:func:`precision` from the sum of squared residuals of ``points`` points and the normal
     matrix N = AᵀA (6, 6) (finite, diagonal > 0): equilibrated by √diag(N) as the column
-    norms there, pseudo-inverted; ``(None, None)`` at redundancy 2n − 6 ≤ 0."""
+    norms there, pseudo-inverted — or ``inverse`` = N⁻¹ where the caller has it already;
+    ``(None, None)`` at redundancy 2n − 6 ≤ 0."""
     redundancy = 2 * points - 6
     if redundancy <= 0:
         return None, None
     sigma0 = float(np.sqrt(sum_of_squares / redundancy))
+    if inverse is not None:
+        return sigma0, sigma0**2 * inverse
     norms = np.sqrt(np.diag(normal))
     outer = np.outer(norms, norms)
     with np.errstate(all="ignore"):

@@ -198,3 +198,17 @@ def degenerate(image: Array, objects: Array, z: Array, parallel: float) -> NDArr
         _c_array(image), _c_array(objects), _c_array(z), float(parallel), out, image.shape[0]
     )
     return out != 0.0
+
+
+#: Smallest Cholesky pivot of the equilibrated normal matrix (unit diagonal) inverted in C;
+#: below it (near rank deficiency) numpy's pseudo-inverse is taken.
+PIVOT = 1e-10
+
+
+def cofactor(normal: Array, pivot: float = PIVOT) -> Array | None:
+    """N⁻¹ (6, 6) of a symmetric normal matrix by Cholesky on N equilibrated by √diag(N) (as
+    :func:`resection.classical.precision`), or ``None`` where numpy's ``pinv`` must be used:
+    N not finite, a diagonal entry ≤ 1e-280, or a pivot ≤ ``pivot``."""
+    module = _state()[0]
+    out = np.empty((6, 6))
+    return out if module.cofactor(_c_array(normal), float(pivot), out) else None

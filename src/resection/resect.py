@@ -315,7 +315,8 @@ def result_statistics(
         out = compiled_refine.statistics(rotation, centre, opk, image, objects, z)
         if out is not None:
             residuals, lam, cost, normal = out
-            return residuals, lam, *precision_from_normal(cost, image.shape[0], normal)
+            inverse = compiled_refine.cofactor(normal)  # (None: numpy's pinv)
+            return residuals, lam, *precision_from_normal(cost, image.shape[0], normal, inverse)
     residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
     jac = design_matrix(rotation, centre, objects[inliers], z)
     return residuals, lam, *precision(residuals[inliers], jac)
