@@ -430,16 +430,22 @@ def screened(batch, image: Array, objects: Array, z: Array, refuse: bool = False
 _UNIT_RANGE = 100
 
 
+def _floats_finite(values) -> bool:
+    """Whether every number of the sequence is finite (for a tuple of floats, cheaper than
+    an array made of it)."""
+    return all(map(math.isfinite, values))
+
+
 def _result_finite(res) -> bool:
-    parts = [res.rotation, res.centre, np.asarray(res.scales, dtype=float)]
+    parts = [res.rotation, res.centre]
     if res.sigma0 is not None:
         parts.append(np.asarray(res.sigma0, dtype=float))
     if res.covariance is not None:
         parts.append(res.covariance)
     if res.residuals is not None:
-        used = res.inliers if res.inliers is not None else slice(None)
-        parts.append(res.residuals[used])
-    return all(np.isfinite(p).all() for p in parts)
+        everywhere = res.inliers is None or res.inliers.all()
+        parts.append(res.residuals if everywhere else res.residuals[res.inliers])
+    return _floats_finite(res.scales) and all(np.isfinite(p).all() for p in parts)
 
 
 def exact_image_units(func):
@@ -479,7 +485,7 @@ def exact_image_units(func):
                 residuals=None if res.residuals is None else res.residuals / scale,
                 sigma0=None if res.sigma0 is None else res.sigma0 / scale,
             )
-        if not np.isfinite(np.asarray(res.scales, dtype=float)).all():
+        if not _floats_finite(res.scales):
             raise ValueError(
                 "camera_constant: the scale factors λ = distance / |(x − x0, y − y0, −z)| of "
                 f"the solution exceed {HUGE:.3g}: use object and image units closer to each other"

@@ -140,7 +140,13 @@ def object_spread(objects: Array) -> float:
     big = float(np.abs(centred).max()) if centred.size else 0.0
     if not big > 0:
         return 0.0 if big == 0 else float("nan")
-    return big * float(np.sqrt(np.mean(np.sum((centred / big) ** 2, axis=1))))
+    unit = centred / big
+    # Σ over the coordinates column by column: the operations of np.sum(unit ** 2, axis=1)
+    # (left to right), without numpy's per-call cost of a length-3 reduction
+    squares = unit[:, 0] * unit[:, 0]
+    for k in range(1, unit.shape[1]):
+        squares = squares + unit[:, k] * unit[:, k]
+    return big * float(np.sqrt(np.mean(squares)))
 
 
 def reproject(rotation: Array, centre: Array, objects: Array, z: float) -> tuple[Array, Array]:
