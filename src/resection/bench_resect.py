@@ -14,8 +14,9 @@ pixel camera, f = 1000 px, object points 4–12 m in front, 0.5 px Gaussian nois
 Reported per method: the median time per view, the ratio resect / OpenCV of the medians, and
 the RMS over the views of the rotation (degrees) and centre (m) errors against the true pose
 (both methods end in least squares on their inliers, so per view they differ by chance).
-Timing is wall clock (``time.perf_counter``) of each call; of ``--repeat`` runs of the whole
-set the one with the smallest median is kept, per method.
+Timing is wall clock (``time.perf_counter``) of each call, the two methods called in turn on
+each view (so that both see the same machine load); per view and method the fastest of
+``--repeat`` calls is kept, and the ratio is that of the medians over the views.
 """
 
 from __future__ import annotations
@@ -115,36 +116,42 @@ def solve_opencv(view: View, ransac: bool, threshold: float, confidence: float) 
     return Pose.from_opencv(rvec, tvec)
 
 
-def _run(
-    solver: Callable[..., Pose], views: list[View], ransac: bool, thr: float, conf: float
-) -> tuple[float, float, float]:
+def _timed(solver: Callable[..., Pose], view: View, *settings) -> tuple[float, Pose]:
+    t0 = time.perf_counter()
+    pose = solver(view, *settings)
+    return time.perf_counter() - t0, pose
+
+
+def _summary(seconds: Array, poses: list[Pose], views: list[View]) -> tuple[float, float, float]:
     """(median seconds, RMS rotation error in degrees, RMS centre error in m) over the views."""
-    times, rot, cen = [], [], []
-    for v in views:
-        t0 = time.perf_counter()
-        pose = solver(v, ransac, thr, conf)
-        times.append(time.perf_counter() - t0)
-        rot.append(_angle(pose.rotation, v.pose.rotation))
-        cen.append(float(np.linalg.norm(pose.centre - v.pose.centre)))
+    rot = [_angle(p.rotation, v.pose.rotation) for p, v in zip(poses, views, strict=True)]
+    cen = [
+        float(np.linalg.norm(p.centre - v.pose.centre)) for p, v in zip(poses, views, strict=True)
+    ]
     rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (rot, cen))
-    return float(np.median(times)), *rms
+    return float(np.median(seconds)), *rms
 
 
 def run(
     points: list[int], views: int, seed: int, threshold: float, confidence: float, repeat: int
 ) -> list[dict]:
+    solvers = (("resect", solve_resect), ("opencv", solve_opencv))
     rows = []
     for n in points:
         for ransac in (False, True):
             rng = np.random.default_rng(seed)
             data = [synthetic_view(n, rng, outliers=0.3 if ransac else 0.0) for _ in range(views)]
-            best = {}
-            for _ in range(repeat):
-                for name, solver in (("resect", solve_resect), ("opencv", solve_opencv)):
-                    got = _run(solver, data, ransac, threshold, confidence)
-                    if name not in best or got[0] < best[name][0]:
-                        best[name] = got
-            rows.append({"points": n, "ransac": ransac, **best})
+            best = {name: np.full(views, np.inf) for name, _ in solvers}
+            poses: dict[str, list[Pose]] = {name: [] for name, _ in solvers}
+            for r in range(repeat):
+                for i, view in enumerate(data):
+                    for name, solver in solvers:  # interleaved: both see the same load
+                        seconds, pose = _timed(solver, view, ransac, threshold, confidence)
+                        best[name][i] = min(best[name][i], seconds)
+                        if r == 0:
+                            poses[name].append(pose)
+            summary = {name: _summary(best[name], poses[name], data) for name, _ in solvers}
+            rows.append({"points": n, "ransac": ransac, **summary})
     return rows
 
 
