@@ -51,6 +51,17 @@ accepted the pose. The result's residuals (all points) are
 :func:`resection.classical.image_residuals` at the returned pose, and σ0 (redundancy 2n − 6)
 and the covariance of (X0, Y0, Z0, ω, φ, κ) are formed from them, over the points used (the
 inliers), by :func:`resection.classical.precision`.
+
+Compiled path: where the extension ``resection._refine_c`` is built
+(:mod:`resection.compiled_refine`) and ``backend`` is not "numpy", the refinement (the same
+rule: normal equations of the generated collinearity kernel, 6 × 6 solve, step halving, the
+tolerances above), the candidates' RMS errors, the triple scores, the spread rule's bounds and
+the result's residuals, AᵀA and covariance run in C around the generated kernels
+(``_generated/c/resection_collinearity.h``). The numpy functions stay the reference
+(``backend="numpy"``) and the fallback: without the extension, and where the normal
+equations need the SVD route or a pseudo-inverse. The triple scores and the spread rule are
+the numpy operations bit for bit; the pose, σ0 and covariance agree to rounding
+(tests/test_compiled_refine.py).
 """
 
 from __future__ import annotations
@@ -512,7 +523,8 @@ def resect(
     all-inlier triple has been drawn with probability ``confidence`` at the best inlier
     fraction found, at most ``ransac_iterations``). ``refine_pose=False`` returns the best
     direct (P3P) pose unrefined (``iterations`` = 0). ``backend`` and ``options`` of the P3P
-    step, as in :func:`resection.p3p_batch`.
+    step, as in :func:`resection.p3p_batch`; ``backend="numpy"`` also keeps the refinement
+    and the statistics in numpy (the reference of the compiled path, module docstring).
 
     Returns a :class:`~resection.classical.Resection` (``rotation``, ``centre``, ``scales``,
     ``residuals`` (n, 2) for all points, ``sigma0``, ``covariance``, ``iterations``,
