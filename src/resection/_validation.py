@@ -29,6 +29,8 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from resection import compiled_refine
+
 Array = NDArray[np.float64]
 
 #: Largest ``threads`` of :func:`resection.p3p_batch` (each part is one OS thread).
@@ -183,35 +185,80 @@ def _log2(x: Array) -> Array:
 def _norm(v: Array) -> Array:
     """Euclidean norm over the last axis, pre-scaled by the largest component (no overflow
     or underflow of the squares); inf where a component is not finite."""
-    big = np.abs(v).max(axis=-1, keepdims=True)
+    return _norm_of([v[..., k] for k in range(v.shape[-1])])
+
+
+def _norm_of(parts: list[Array]) -> Array:
+    """:func:`_norm` of the vectors whose components are the arrays ``parts``: the same
+    operations component by component (numpy's per-call cost on a length-3 last axis is
+    that of a far larger array), hence the same rounding."""
+    big = np.abs(parts[0])
+    for p in parts[1:]:
+        big = np.maximum(big, np.abs(p))
+    positive = big > 0
+    scale = np.where(positive, big, 1.0)
+    total = None
     with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(big > 0, v / np.where(big > 0, big, 1.0), 0.0)
-    return big[..., 0] * np.sqrt((unit * unit).sum(axis=-1))
+        for p in parts:
+            unit = np.where(positive, p / scale, 0.0)
+            total = unit * unit if total is None else total + unit * unit
+    return big * np.sqrt(total)
 
 
-def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array, str, str]]:
+def _cross(a: list[Array], b: list[Array]) -> list[Array]:
+    """The components of a × b, in numpy.cross's operations (same rounding)."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _sine_bounds(
+    unit: list[Array], objects: Array, pick: NDArray[np.int64], backend: str = "numpy"
+) -> tuple[Array, Array]:
+    """(dist (N, n), dmax (N,)) of the spread rule: the bound min_j d_ij / sin θ_ij of
+    |X_i − X0| over the picked points j (inf where none applies) and the largest d_ij seen
+    (inf if one is not finite), from the unit rays (components (N, n) each). With ``backend``
+    not "numpy", in C where it is built (:func:`resection.compiled_refine.spread_bounds`: the
+    same operations, hence the same rounding)."""
+    if backend != "numpy" and compiled_refine.available():
+        return compiled_refine.spread_bounds(np.stack(unit, axis=-1), objects, pick)
+    obj = [objects[..., k] for k in range(3)]
+    # all picked points j at once, axis 1 (the per-j operations of a loop over them: same
+    # rounding, and min/max are exact): d_ij and sin θ_ij (N, picks, n)
+    d = _norm_of([c[:, None, :] - c[:, pick, None] for c in obj])
+    sine = _norm_of(_cross([c[:, None, :] for c in unit], [c[:, pick, None] for c in unit]))
+    # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
+    bound = np.where(d > 0, d / sine, np.inf)
+    bound[:, np.arange(pick.size), pick] = np.inf
+    dist = np.where(np.isnan(bound), np.inf, bound).min(axis=1)
+    return dist, np.where(np.isfinite(d), d, np.inf).max(axis=(1, 2))
+
+
+def _spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, Array, Array]:
+    """(|v_i| / z (N, n), the bounds dist (N, n) and dmax (N,) of :func:`_sine_bounds`, the
+    largest |tangent| (N,)) of the spread rule; within ``np.errstate(all="ignore")``. For one
+    problem :func:`resection.compiled_refine.spread_terms` does the same in C."""
+    t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
+    ray = [t[..., 0], t[..., 1], np.full(t.shape[:-1], -1.0)]
+    ray_len = _norm_of(ray)  # |v_i| / z ≥ 1
+    unit = [c / ray_len for c in ray]
+    # the rays of the image's extreme points (all points when there are three): any other
+    # point gives an upper bound of the distance, the farthest rays the best
+    ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
+    pick = np.unique(np.concatenate(ends)) if image.shape[1] > 3 else np.arange(image.shape[1])
+    dist, dmax = _sine_bounds(unit, objects, pick)
+    return ray_len, dist, dmax, np.abs(t).max(axis=(1, 2))
+
+
+def _spread_reasons(
+    image: Array, objects: Array, z: Array, backend: str = "numpy"
+) -> list[tuple[Array, str, str]]:
     """The spread rule on reduced image (N, n, 2), objects (N, n, 3), z (N,): a list of
-    (failed (N,) bool, argument, reason) — see :func:`spread_check`."""
+    (failed (N,) bool, argument, reason) — see :func:`spread_check` (``backend`` there)."""
     with np.errstate(all="ignore"):
-        t = image / z[:, None, None]  # (x − x0)/z, (y − y0)/z: the rays' tangents
-        ray = np.concatenate([t, -np.ones((*t.shape[:-1], 1))], axis=-1)
-        ray_len = _norm(ray)  # |v_i| / z ≥ 1
-        unit = ray / ray_len[..., None]
         n = image.shape[1]
-        # the rays of the image's extreme points (all points when there are three): any other
-        # point gives an upper bound of the distance, the farthest rays the best
-        ends = [t[..., c].argmin(1) for c in (0, 1)] + [t[..., c].argmax(1) for c in (0, 1)]
-        pick = np.unique(np.concatenate(ends)) if n > 3 else np.arange(n)
-        dist = np.full(image.shape[:2], np.inf)  # bound of |X_i − X0|, law of sines
-        dmax = np.zeros(image.shape[0])  # largest object distance d_ij seen
-        for j in pick:
-            d = _norm(objects - objects[:, j : j + 1])  # d_ij (N, n)
-            sine = _norm(np.cross(unit, unit[:, j : j + 1]))
-            # in the triangle (X0, X_i, X_j) d_ij / sin θ_ij = |X_i − X0| / sin(angle at X_j)
-            bound = np.where(d > 0, d / sine, np.inf)
-            bound[:, j] = np.inf
-            dist = np.fmin(dist, np.where(np.isnan(bound), np.inf, bound))
-            dmax = np.fmax(dmax, np.where(np.isfinite(d), d, np.inf).max(axis=1))
+        if backend != "numpy" and image.shape[0] == 1 and compiled_refine.available():
+            ray_len, dist, dmax, tangent = compiled_refine.spread_terms(image, objects, z)
+        else:
+            ray_len, dist, dmax, tangent = _spread_terms(image, objects, z)
         far = dist.max(axis=1)  # largest distance of an object point from the centre
         size = np.abs(objects).max(axis=(1, 2))
         centre = size + far  # bound of |X0| per coordinate
@@ -223,7 +270,6 @@ def _spread_reasons(image: Array, objects: Array, z: Array) -> list[tuple[Array,
         centroid = (objects * (1.0 / n)).sum(axis=1, keepdims=True)  # (no overflow at 1e308)
         extent = np.abs(objects - centroid).max(axis=(1, 2))
         unit_ratio = _log2(extent) - _log2(z)
-        tangent = np.abs(t).max(axis=(1, 2))
         small_z = z < TINY
     return [
         (small_z, "camera_constant", f"below the smallest normal float64 ({TINY:.3g})"),
@@ -275,7 +321,7 @@ def spread_ok(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
     return ok
 
 
-def spread_check(image: Array, objects: Array, z: float) -> None:
+def spread_check(image: Array, objects: Array, z: float, backend: str = "numpy") -> None:
     """The spread rule for one problem (reduced image (n, 2), objects (n, 3), z): the pose
     the data describe must fit in float64, else ``ValueError`` naming the argument.
 
@@ -286,9 +332,10 @@ def spread_check(image: Array, objects: Array, z: float) -> None:
     |x − x0|/z, |y − y0|/z ≤ 2⁵⁰⁰ (eq. 12 squares them); every d_ij finite and the largest
     ≥ 2⁻¹⁰²²; max|X| + max D_i ≤ 2¹⁰²³ (the centre); D_i/|v_i| ≤ 2¹⁰²³ (the scale factors
     λ_i) and the extent of the object points over z ≤ 2¹⁰²³ (the solvers' unit of λ); and
-    d_max/(2 max|v_i|) · 2⁻²⁴ ≥ 2⁻¹⁰²² (the smallest λ a solution can have).
+    d_max/(2 max|v_i|) · 2⁻²⁴ ≥ 2⁻¹⁰²² (the smallest λ a solution can have). ``backend``
+    not "numpy": the bounds D_i in C where the extension is built (:func:`_sine_bounds`).
     """
-    reasons = _spread_reasons(image[None], objects[None], np.array([float(z)]))
+    reasons = _spread_reasons(image[None], objects[None], np.array([float(z)]), backend)
     for failed, name, why in reasons:
         if failed[0]:
             raise ValueError(f"{name}: {why}")
@@ -383,16 +430,22 @@ def screened(batch, image: Array, objects: Array, z: Array, refuse: bool = False
 _UNIT_RANGE = 100
 
 
+def _floats_finite(values) -> bool:
+    """Whether every number of the sequence is finite (for a tuple of floats, cheaper than
+    an array made of it)."""
+    return all(map(math.isfinite, values))
+
+
 def _result_finite(res) -> bool:
-    parts = [res.rotation, res.centre, np.asarray(res.scales, dtype=float)]
+    parts = [res.rotation, res.centre]
     if res.sigma0 is not None:
         parts.append(np.asarray(res.sigma0, dtype=float))
     if res.covariance is not None:
         parts.append(res.covariance)
     if res.residuals is not None:
-        used = res.inliers if res.inliers is not None else slice(None)
-        parts.append(res.residuals[used])
-    return all(np.isfinite(p).all() for p in parts)
+        everywhere = res.inliers is None or res.inliers.all()
+        parts.append(res.residuals if everywhere else res.residuals[res.inliers])
+    return _floats_finite(res.scales) and all(np.isfinite(p).all() for p in parts)
 
 
 def exact_image_units(func):
@@ -432,7 +485,7 @@ def exact_image_units(func):
                 residuals=None if res.residuals is None else res.residuals / scale,
                 sigma0=None if res.sigma0 is None else res.sigma0 / scale,
             )
-        if not np.isfinite(np.asarray(res.scales, dtype=float)).all():
+        if not _floats_finite(res.scales):
             raise ValueError(
                 "camera_constant: the scale factors λ = distance / |(x − x0, y − y0, −z)| of "
                 f"the solution exceed {HUGE:.3g}: use object and image units closer to each other"

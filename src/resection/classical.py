@@ -140,7 +140,13 @@ def object_spread(objects: Array) -> float:
     big = float(np.abs(centred).max()) if centred.size else 0.0
     if not big > 0:
         return 0.0 if big == 0 else float("nan")
-    return big * float(np.sqrt(np.mean(np.sum((centred / big) ** 2, axis=1))))
+    unit = centred / big
+    # Σ over the coordinates column by column: the operations of np.sum(unit ** 2, axis=1)
+    # (left to right), without numpy's per-call cost of a length-3 reduction
+    squares = unit[:, 0] * unit[:, 0]
+    for k in range(1, unit.shape[1]):
+        squares = squares + unit[:, k] * unit[:, k]
+    return big * float(np.sqrt(np.mean(squares)))
 
 
 def reproject(rotation: Array, centre: Array, objects: Array, z: float) -> tuple[Array, Array]:
@@ -222,6 +228,26 @@ def precision(residuals: Array, jac: Array) -> tuple[float | None, Array | None]
         qn = np.linalg.pinv(an.T @ an)
     cov = sigma0**2 * qn / np.outer(norms, norms)
     return sigma0, cov
+
+
+def precision_from_normal(
+    sum_of_squares: float, points: int, normal: Array, inverse: Array | None = None
+) -> tuple[float | None, Array | None]:
+    """:func:`precision` from the sum of squared residuals of ``points`` points and the normal
+    matrix N = AᵀA (6, 6) (finite, diagonal > 0): equilibrated by √diag(N) as the column
+    norms there, pseudo-inverted — or ``inverse`` = N⁻¹ where the caller has it already;
+    ``(None, None)`` at redundancy 2n − 6 ≤ 0."""
+    redundancy = 2 * points - 6
+    if redundancy <= 0:
+        return None, None
+    sigma0 = float(np.sqrt(sum_of_squares / redundancy))
+    if inverse is not None:
+        return sigma0, sigma0**2 * inverse
+    norms = np.sqrt(np.diag(normal))
+    outer = np.outer(norms, norms)
+    with np.errstate(all="ignore"):
+        qn = np.linalg.pinv(normal / outer)
+    return sigma0, sigma0**2 * qn / outer
 
 
 def statistics(

@@ -51,6 +51,17 @@ accepted the pose. The result's residuals (all points) are
 :func:`resection.classical.image_residuals` at the returned pose, and σ0 (redundancy 2n − 6)
 and the covariance of (X0, Y0, Z0, ω, φ, κ) are formed from them, over the points used (the
 inliers), by :func:`resection.classical.precision`.
+
+Compiled path: where the extension ``resection._refine_c`` is built
+(:mod:`resection.compiled_refine`) and ``backend`` is not "numpy", the refinement (the same
+rule: normal equations of the generated collinearity kernel, 6 × 6 solve, step halving, the
+tolerances above), the candidates' RMS errors, the triple scores, the spread rule's bounds and
+the result's residuals, AᵀA and covariance run in C around the generated kernels
+(``_generated/c/resection_collinearity.h``). The numpy functions stay the reference
+(``backend="numpy"``) and the fallback: without the extension, and where the normal
+equations need the SVD route or a pseudo-inverse. The triple scores and the spread rule are
+the numpy operations bit for bit; the pose, σ0 and covariance agree to rounding
+(tests/test_compiled_refine.py).
 """
 
 from __future__ import annotations
@@ -61,7 +72,7 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import _validation, rotations
+from resection import _validation, compiled_refine, rotations
 from resection._generated.classical import collinearity as _collinearity
 from resection._validation import positive_int, positive_number
 from resection.camera import Camera, solver_input
@@ -71,11 +82,12 @@ from resection.classical import (
     image_residuals,
     object_spread,
     precision,
+    precision_from_normal,
     solve_normal,
     validate,
 )
 from resection.options import P3POptions
-from resection.solver import p3p_batch
+from resection.solver import solve_reduced
 
 Array = NDArray[np.float64]
 
@@ -120,21 +132,37 @@ def _errors(rotation: Array, centre: Array, image: Array, objects: Array, z: flo
 # ----------------------------------------------------------------------------- triples
 
 
-def triple_scores(image: Array, objects: Array, z: float, triples: NDArray[np.int64]) -> Array:
+def triple_scores(
+    image: Array, objects: Array, z: float, triples: NDArray[np.int64], backend: str = "numpy"
+) -> Array:
     """Image-triangle area (units of z²) of each triple; −1 where the object points are
-    (nearly) collinear (object-triangle area ≤ 1e-9 × squared object spread)."""
-    v = image[triples] / z  # (m, 3, 2)
-    d1, d2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
-    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    (nearly) collinear (object-triangle area ≤ 1e-9 × squared object spread). ``backend`` not
+    "numpy": the per-triple arithmetic in C where it is built (the same operations)."""
     # the area test is scale-free: on points centred and divided by their largest offset, so
     # that neither 1e-200- nor 1e200-sized coordinates under- or overflow in the products
     centred = objects - objects.mean(axis=0)
     big = np.abs(centred).max()
     unit = centred / (big if big > 0 else 1.0)
-    o = unit[triples]
-    oa = 0.5 * np.linalg.norm(np.cross(o[:, 1] - o[:, 0], o[:, 2] - o[:, 0]), axis=-1)
-    spread = object_spread(unit) ** 2
-    return np.where(oa > 1e-9 * spread, area, -1.0)
+    threshold = 1e-9 * object_spread(unit) ** 2
+    if backend != "numpy" and compiled_refine.available():
+        return compiled_refine.triple_scores(image, z, unit, triples, threshold)
+    # component by component (numpy's per-call cost on length-2 and -3 last axes is that of
+    # far larger arrays); the operations, hence the rounding, of the vector form
+    i0, i1, i2 = triples[:, 0], triples[:, 1], triples[:, 2]
+    v = [image[:, k] / z for k in (0, 1)]
+    d1 = [c[i1] - c[i0] for c in v]
+    d2 = [c[i2] - c[i0] for c in v]
+    area = 0.5 * np.abs(d1[0] * d2[1] - d1[1] * d2[0])
+    o = [unit[:, k] for k in range(3)]
+    e1 = [c[i1] - c[i0] for c in o]
+    e2 = [c[i2] - c[i0] for c in o]
+    x = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ]
+    oa = 0.5 * np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    return np.where(oa > threshold, area, -1.0)
 
 
 def _all_triples(n: int, rng: np.random.Generator) -> NDArray[np.int64]:
@@ -145,13 +173,14 @@ def _all_triples(n: int, rng: np.random.Generator) -> NDArray[np.int64]:
 
 def _random_triples(n: int, count: int, rng: np.random.Generator) -> NDArray[np.int64]:
     """``count`` random triples of distinct indices (rows with a repeated index are redrawn)."""
-    out = np.zeros((0, 3), dtype=np.int64)
-    while out.shape[0] < count:
+    parts, have = [], 0
+    while have < count:
         draw = rng.integers(0, n, (2 * count, 3))
         distinct = (draw[:, 0] != draw[:, 1]) & (draw[:, 1] != draw[:, 2])
         distinct &= draw[:, 0] != draw[:, 2]
-        out = np.concatenate([out, draw[distinct]])
-    return out[:count]
+        parts.append(draw.take(np.flatnonzero(distinct), axis=0))  # (a 2-d mask is slower)
+        have += parts[-1].shape[0]
+    return (parts[0] if len(parts) == 1 else np.concatenate(parts))[:count]
 
 
 def _candidates(
@@ -163,7 +192,8 @@ def _candidates(
     options: P3POptions | None = None,
 ) -> tuple[Array, Array]:
     """All valid P3P poses of the triples: rotations (m, 3, 3), centres (m, 3)."""
-    res = p3p_batch(image[triples], objects[triples], z, backend=backend, options=options)
+    z_all = np.full(triples.shape[0], float(z))
+    res = solve_reduced(image[triples], objects[triples], z_all, backend, options)
     return res.rotation[res.valid], res.centre[res.valid]
 
 
@@ -227,11 +257,30 @@ def refine(
     objects: Array,
     z: float,
     max_iterations: int = MAX_ITERATIONS,
+    backend: str = "auto",
 ) -> tuple[Array, Array, int, bool]:
     """Gauss–Newton on the collinearity equations from (R, X0); the module docstring's rule.
 
+    ``backend`` "numpy" runs the numpy loop (:func:`_refine_numpy`, the reference); otherwise
+    the compiled driver (:func:`resection.compiled_refine.refine`, the same rule in C) where it
+    is built, and numpy where it is not or hands over (the SVD route of :func:`_step`).
     Returns (R, X0, iterations, converged).
     """
+    if backend != "numpy" and compiled_refine.available():
+        spread = object_spread(objects)
+        tolerances = (ANGLE_TOLERANCE, CENTRE_TOLERANCE)
+        out = compiled_refine.refine(
+            rotation, centre, image, objects, z, max_iterations, spread, tolerances, HALVINGS
+        )
+        if out is not None:
+            return out
+    return _refine_numpy(rotation, centre, image, objects, z, max_iterations)
+
+
+def _refine_numpy(
+    rotation: Array, centre: Array, image: Array, objects: Array, z: float, max_iterations: int
+) -> tuple[Array, Array, int, bool]:
+    """:func:`refine` in numpy: (R, X0, iterations, converged)."""
     spread = object_spread(objects)
     residuals, cost = _fit(rotation, centre, image, objects, z)
     for it in range(1, max_iterations + 1):
@@ -257,6 +306,31 @@ def refine(
         if small:
             return rotation, centre, it, True
     return rotation, centre, max_iterations, False
+
+
+def result_statistics(
+    rotation: Array,
+    centre: Array,
+    image: Array,
+    objects: Array,
+    z: float,
+    inliers: NDArray[np.bool_],
+    backend: str = "auto",
+) -> tuple[Array, Array, float | None, Array | None]:
+    """(residuals (n, 2) and λ (n,) of all points, σ0, covariance) at the pose, the last two
+    over the inliers: :func:`resection.classical.precision` of the ω-φ-κ design matrix. With
+    every point an inlier and ``backend`` not "numpy", residuals and AᵀA come from the
+    compiled driver where it is built (:func:`resection.compiled_refine.statistics`)."""
+    if backend != "numpy" and inliers.all() and compiled_refine.available():
+        opk = rotations.opk_of(rotation)  # (a product of rotations: no check needed)
+        out = compiled_refine.statistics(rotation, centre, opk, image, objects, z)
+        if out is not None:
+            residuals, lam, cost, normal = out
+            inverse = compiled_refine.cofactor(normal)  # (None: numpy's pinv)
+            return residuals, lam, *precision_from_normal(cost, image.shape[0], normal, inverse)
+    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
+    jac = design_matrix(rotation, centre, objects[inliers], z)
+    return residuals, lam, *precision(residuals[inliers], jac)
 
 
 # --------------------------------------------------------------------------------- API
@@ -288,6 +362,19 @@ def _squared_errors(rots: Array, cens: Array, image: Array, objects: Array, z: f
         scale = -z / w  # 1/λ: x = −z u₁/u₃, y = −z u₂/u₃
         e2 = (image[:, 0] - u[..., 0] * scale) ** 2 + (image[:, 1] - u[..., 1] * scale) ** 2
     return np.where((w < 0) & np.isfinite(e2), e2, np.inf)
+
+
+def _rms_errors(
+    rots: Array, cens: Array, image: Array, objects: Array, z: float, backend: str = "auto"
+) -> Array:
+    """RMS reprojection error (m,) of each candidate over all points, inf where a point is
+    behind the camera: :func:`_squared_errors` averaged, or the same in C
+    (:func:`resection.compiled_refine.mean_squared_errors`) unless ``backend`` is "numpy"."""
+    if rots.shape[0] == 0:
+        return np.zeros(0)
+    if backend != "numpy" and compiled_refine.available():
+        return np.sqrt(compiled_refine.mean_squared_errors(rots, cens, image, objects, z))
+    return np.sqrt(np.mean(_squared_errors(rots, cens, image, objects, z), axis=1))
 
 
 def required_draws(inlier_fraction: float, confidence: float) -> float:
@@ -327,7 +414,7 @@ def _ransac_search(
         count = min(CHUNK, max_draws - draws)
         triples = _random_triples(n, count, rng)
         draws += count
-        triples = triples[triple_scores(image, objects, z, triples) > 0]
+        triples = triples[triple_scores(image, objects, z, triples, backend) > 0]
         rots, cens = _candidates(image, objects, z, triples, backend, options)
         if rots.shape[0] > PRESCORE_KEEP and n > 2 * PRESCORE_POINTS:
             # preemptive scoring: all candidates on a fixed random subset of the points, the
@@ -359,13 +446,14 @@ def _local_optimisation(
     thr2: float,
     inliers: NDArray[np.bool_],
     max_iterations: int,
+    backend: str = "auto",
 ) -> tuple[Array, Array, NDArray[np.bool_], int, bool]:
     """Refine on the inliers and re-select them at the refined pose, until the set no longer
     changes (at most :data:`LO_ROUNDS` rounds): the local optimisation of LO-RANSAC."""
     iterations, converged = 0, True
     for rounds in range(1, LO_ROUNDS + 1):
         rotation, centre, more, converged = refine(
-            rotation, centre, image[inliers], objects[inliers], z, max_iterations
+            rotation, centre, image[inliers], objects[inliers], z, max_iterations, backend
         )
         iterations += more
         if rounds == LO_ROUNDS:
@@ -435,7 +523,8 @@ def resect(
     all-inlier triple has been drawn with probability ``confidence`` at the best inlier
     fraction found, at most ``ransac_iterations``). ``refine_pose=False`` returns the best
     direct (P3P) pose unrefined (``iterations`` = 0). ``backend`` and ``options`` of the P3P
-    step, as in :func:`resection.p3p_batch`.
+    step, as in :func:`resection.p3p_batch`; ``backend="numpy"`` also keeps the refinement
+    and the statistics in numpy (the reference of the compiled path, module docstring).
 
     Returns a :class:`~resection.classical.Resection` (``rotation``, ``centre``, ``scales``,
     ``residuals`` (n, 2) for all points, ``sigma0``, ``covariance``, ``iterations``,
@@ -449,7 +538,7 @@ def resect(
         camera, image_points, camera_constant, principal_point
     )
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
-    _validation.spread_check(image, objects, z)
+    _validation.spread_check(image, objects, z, backend)
     n = image.shape[0]
     ransac = _validation.flag(ransac, "ransac")
     refine_pose = _validation.flag(refine_pose, "refine_pose")
@@ -480,16 +569,15 @@ def resect(
                           backend, options)  # fmt: skip
         if refine_pose:
             rotation, centre, inliers, iterations, converged = _local_optimisation(
-                rotation, centre, image, objects, z, thr * thr, inliers, max_iterations
+                rotation, centre, image, objects, z, thr * thr, inliers, max_iterations, backend
             )
     else:
         triples = _all_triples(n, rng)
-        score = triple_scores(image, objects, z, triples)
+        score = triple_scores(image, objects, z, triples, backend)
         order = np.argsort(-score, kind="stable")
         best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
         rots, cens = _candidates(image, objects, z, best_triples, backend, options)
-        e2 = _squared_errors(rots, cens, image, objects, z) if rots.shape[0] else np.zeros((0, n))
-        rms = np.sqrt(np.mean(e2, axis=1)) if rots.shape[0] else np.zeros(0)
+        rms = _rms_errors(rots, cens, image, objects, z, backend)
         if rots.shape[0] == 0 or not np.isfinite(rms.min()):
             raise ValueError(
                 "image_points: no P3P pose on the best triples has every point in front of "
@@ -500,12 +588,12 @@ def resect(
         inliers = np.ones(n, dtype=bool)
         if refine_pose:
             rotation, centre, iterations, converged = refine(
-                rotation, centre, image, objects, z, max_iterations
+                rotation, centre, image, objects, z, max_iterations, backend
             )
 
-    residuals, lam = image_residuals(rotation, centre, image, objects, z)  # all points
-    jac = design_matrix(rotation, centre, objects[inliers], z)
-    sigma0, cov = precision(residuals[inliers], jac)
+    residuals, lam, sigma0, cov = result_statistics(
+        rotation, centre, image, objects, z, inliers, backend
+    )
     return Resection(
         rotation=rotation,
         centre=centre,
