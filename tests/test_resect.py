@@ -375,3 +375,17 @@ def test_iteration_count_does_not_depend_on_the_last_bits_of_the_start(seed: int
     for r, c, it, ok in runs[1:]:
         assert ok and it == it0
         assert np.abs(r - r0).max() < 1e-12 and np.linalg.norm(c - c0) < 1e-9
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_largest_scores_are_the_stable_sort_prefix(seed: int) -> None:
+    from resection.resect import _largest
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 60))
+    score = rng.integers(-1, 4, n).astype(float)  # many ties
+    if seed % 4 == 0:
+        score[rng.integers(0, n, 3)] = np.nan
+    for k in (1, 4, 10):
+        want = np.argsort(-score, kind="stable")[:k]
+        assert np.array_equal(_largest(score, k), want), (score, k)

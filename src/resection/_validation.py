@@ -457,13 +457,13 @@ def exact_image_units(func):
     equations square image coordinates, so without it z = 1e300 would overflow and
     z = 1e-300 underflow. The result is checked: no non-finite number is returned."""
     signature = inspect.signature(func)
+    at = list(signature.parameters).index("camera_constant")
+    default = signature.parameters["camera_constant"].default
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        bound = signature.bind(*args, **kwargs)
-        bound.apply_defaults()
-        arg = bound.arguments
-        z = arg.get("camera_constant")
+        # (read z directly: binding the signature costs a tenth of a 200-point resection)
+        z = kwargs.get("camera_constant", args[at] if len(args) > at else default)
         scale = 1.0
         if isinstance(z, numbers.Real | np.ndarray | np.number) and not isinstance(z, bool):
             zf = finite_array(z, "camera_constant", ())
@@ -471,13 +471,18 @@ def exact_image_units(func):
                 _, exponent = math.frexp(float(zf))
                 if abs(exponent) > _UNIT_RANGE:
                     scale = math.ldexp(1.0, -exponent)
-        if scale != 1.0:
+        if scale == 1.0:
+            res = func(*args, **kwargs)
+        else:
+            bound = signature.bind(*args, **kwargs)
+            bound.apply_defaults()
+            arg = bound.arguments
             arg["camera_constant"] = float(zf) * scale
             arg["image_points"] = real_array(arg["image_points"], "image_points") * scale
             arg["principal_point"] = real_array(arg["principal_point"], "principal_point") * scale
             if arg.get("threshold") is not None:
                 arg["threshold"] = positive_number(arg["threshold"], "threshold") * scale
-        res = func(*bound.args, **bound.kwargs)
+            res = func(*bound.args, **bound.kwargs)
         if scale != 1.0:
             res = dataclasses.replace(
                 res,

@@ -183,6 +183,17 @@ def _random_triples(n: int, count: int, rng: np.random.Generator) -> NDArray[np.
     return (parts[0] if len(parts) == 1 else np.concatenate(parts))[:count]
 
 
+def _largest(score: Array, k: int) -> NDArray[np.int64]:
+    """The indices of the ``k`` largest scores, largest first, ties by index: the first ``k``
+    of a stable descending argsort, in O(n) (a full sort of 2,000 scores costs a tenth of a
+    200-point resection)."""
+    if score.size > k and not np.isnan(score).any():  # (the sort puts NaN last, partition not)
+        bound = np.partition(score, score.size - k)[score.size - k]
+        near = np.flatnonzero(score >= bound)
+        return near[np.argsort(-score[near], kind="stable")][:k]
+    return np.argsort(-score, kind="stable")[:k]
+
+
 def _candidates(
     image: Array,
     objects: Array,
@@ -574,8 +585,8 @@ def resect(
     else:
         triples = _all_triples(n, rng)
         score = triple_scores(image, objects, z, triples, backend)
-        order = np.argsort(-score, kind="stable")
-        best_triples = triples[order[:TRIPLES]][score[order[:TRIPLES]] > 0]
+        order = _largest(score, TRIPLES)
+        best_triples = triples[order][score[order] > 0]
         rots, cens = _candidates(image, objects, z, best_triples, backend, options)
         rms = _rms_errors(rots, cens, image, objects, z, backend)
         if rots.shape[0] == 0 or not np.isfinite(rms.min()):
