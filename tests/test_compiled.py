@@ -194,6 +194,26 @@ def test_bad_values_give_no_solution_never_nan() -> None:
 
 
 @needs_backend
+@pytest.mark.parametrize(("protocol", "seed"), [(poselib_protocol, 38), (aerial_protocol, 39)])
+def test_batch_entry_point_gives_the_per_problem_results(protocol, seed) -> None:
+    # without scales the extension calls resection_p3p_batch, with them resection_p3p_scales
+    # per problem (what it called for both before): the same results bit for bit, also where
+    # values are bad (a batch mixes lanes that fail, finish or go to the single solver)
+    prob = protocol(30_000, np.random.default_rng(seed))
+    image, objects, z = prob.image.copy(), prob.objects.copy(), prob.camera_constant.copy()
+    k = np.arange(len(z))
+    image[k % 7 == 1, 0, 1] = np.nan
+    objects[k % 11 == 2] = 0.0
+    objects[k % 17 == 3] *= 1e300
+    z[k % 19 == 4] = -1.0
+    batch = compiled.solve_batch(image, objects, z)
+    single = compiled.solve_batch(image, objects, z, scales=True)[:3]
+    for a, b in zip(batch, single, strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert batch[2].sum() > len(z)
+
+
+@needs_backend
 def test_any_buffer_object_works() -> None:
     # the extension takes the buffer protocol, not numpy arrays: array.array via memoryview
     prob = poselib_protocol(3, np.random.default_rng(37))

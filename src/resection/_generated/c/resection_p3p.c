@@ -1599,3 +1599,14 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
             for (i = 0; i < 3; ++i) scales[j][p.perm[i]] = s.lam[j][i] * (p.scale * p.inv_z);
     return s.count;
 }
+
+int resection_p3p_batch(long n, const double (*image)[3][2], const double (*object)[3][3],
+                        const double *camera_constant, double (*rotation)[4][3][3],
+                        double (*centre)[4][3], int *count)
+{
+    long i;
+    if (n < 0) return -1;
+    for (i = 0; i < n; ++i)
+        count[i] = resection_p3p(image[i], object[i], camera_constant[i], rotation[i], centre[i]);
+    return 0;
+}

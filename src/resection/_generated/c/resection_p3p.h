@@ -46,6 +46,16 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
                          double camera_constant, double rotation[4][3][3], double centre[4][3],
                          double scales[4][3]);
 
+/* resection_p3p on n problems at once: problem i reads image[i], object[i] and
+ * camera_constant[i], and writes count[i] solutions (0-4) into rotation[i] and centre[i] in
+ * the order and with the values of resection_p3p (what slots >= count[i] hold is unspecified).
+ * The common case is solved for blocks of problems side by side (vectorisable loops over
+ * the problems); a problem that needs a rare path (near-double roots, fallbacks) is solved
+ * by resection_p3p alone. Returns 0, or -1 for n < 0 (nothing written). */
+int resection_p3p_batch(long n, const double (*image)[3][2], const double (*object)[3][3],
+                        const double *camera_constant, double (*rotation)[4][3][3],
+                        double (*centre)[4][3], int *count);
+
 #ifdef __cplusplus
 }
 #endif
