@@ -94,6 +94,48 @@ def c_kernel(k: Kernel) -> list[str]:
     return lines
 
 
+#: Candidates solved side by side by ``resection_p3p_batch`` (a block of problems, up to
+#: four candidates each): the row length of the lane kernels' structure-of-arrays buffers.
+LANES = 32
+
+#: The kernels of the batch's common path, emitted also as ``<name>_lanes``.
+LANE_KERNELS = (
+    "back_substitution",
+    "side_newton_step",
+    "side_residual",
+    "side_jacobian",
+    "alignment",
+    "orthonormalisation",
+    "mean_centre",
+)
+
+
+def c_lane_kernel(k: Kernel) -> list[str]:
+    """A kernel over ``n`` <= RP3P_LANES lanes in structure-of-arrays form (value i of lane l
+    at ``[i * RP3P_LANES + l]``): the expressions of :func:`c_kernel` in a loop over the lanes
+    that the compiler can vectorise (no branches, unit stride, ``restrict`` buffers)."""
+    p = CPrinter()
+    reps, reduced = k.cse()
+    lines = [
+        f"/* {k.name} on lanes 0 .. n-1 (structure of arrays, see RP3P_LANES) */",
+        f"static void {k.name}_lanes(const double *restrict in, double *restrict out, int n)",
+        "{",
+        "    int l;",
+        "    for (l = 0; l < n; ++l) {",
+    ]
+    used = set().union(*(e.free_symbols for _, e in reps), *(e.free_symbols for e in reduced))
+    used_names = {v.name for v in used}
+    for idx, name in enumerate(k.input_names):
+        if name in used_names:
+            lines.append(f"        const double {name} = in[{idx} * RP3P_LANES + l];")
+    for sym, e in reps:
+        lines.append(f"        const double {sym} = {p.doprint(e)};")
+    for idx, e in enumerate(reduced):
+        lines.append(f"        out[{idx} * RP3P_LANES + l] = {p.doprint(e)};")
+    lines += ["    }", "}"]
+    return lines
+
+
 def c_constants() -> list[str]:
     """The shared solver constants and the fallback index as ``RP3P_`` ``#define``s."""
     out = []
@@ -103,6 +145,8 @@ def c_constants() -> list[str]:
         out.append(f"#define RP3P_{c.name} {c.literal}")
     out.append("/* 0-based index of the scale factor with the fallback of fallback_scale */")
     out.append(f"#define RP3P_FALLBACK_INDEX {scale_stages.fallback_index()}")
+    out.append("/* lanes of the batch: candidates side by side (row length of its buffers) */")
+    out.append(f"#define RP3P_LANES {LANES}")
     return out
 
 
@@ -113,6 +157,8 @@ def c_kernels_text() -> str:
     lines.append("/* ---- generated: kernels (derivations.codegen.catalogue) ---- */")
     for k in c_kernels():
         lines += ["", *c_kernel(k)]
+        if k.name in LANE_KERNELS:
+            lines += ["", *c_lane_kernel(k)]
     return "\n".join(lines) + "\n"
 
 

@@ -119,7 +119,7 @@ static int rp3p_quartic_roots(const double e[5], double roots[4])
 }
 
 /* All n values finite: v * 0 is 0 for a finite v and NaN otherwise (branch-free). */
-static int rp3p_finite(const double *v, int n)
+static inline int rp3p_finite(const double *v, int n)
 {
     double z = 0.0;
     int i;
@@ -127,16 +127,21 @@ static int rp3p_finite(const double *v, int n)
     return z == 0.0;
 }
 
+/* max_ij |F_ij| w_ij (branch-free selects: also the lanes of the batch use it) */
+static inline double rp3p_worst(double f12, double f23, double f31, double w0, double w1, double w2)
+{
+    const double r0 = fabs(f12) * w0, r1 = fabs(f23) * w1, r2 = fabs(f31) * w2;
+    return r0 > r1 ? (r0 > r2 ? r0 : r2) : (r1 > r2 ? r1 : r2);
+}
+
 /* Largest relative residual |F_ij| / d_ij of eq. 12 in eq. 11's form at in = (image, image
  * differences, D, lambda); w = 1 / d. */
 static double rp3p_residual(const double in[RP3P_SIDE_SIZE], const double w[3])
 {
-    double f[RP3P_SIDE_RESIDUAL_OUT_SIZE], r0, r1, r2;
+    double f[RP3P_SIDE_RESIDUAL_OUT_SIZE];
     side_residual(in, f);
-    r0 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f12]) * w[0];
-    r1 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f23]) * w[1];
-    r2 = fabs(f[RP3P_SIDE_RESIDUAL_OUT_f31]) * w[2];
-    return r0 > r1 ? (r0 > r2 ? r0 : r2) : (r1 > r2 ? r1 : r2);
+    return rp3p_worst(f[RP3P_SIDE_RESIDUAL_OUT_f12], f[RP3P_SIDE_RESIDUAL_OUT_f23],
+                      f[RP3P_SIDE_RESIDUAL_OUT_f31], w[0], w[1], w[2]);
 }
 
 /* The two roots mid -+ root of eq. 12 for the fallback factor from lambda1 (fallback_scale
@@ -499,10 +504,22 @@ static double rp3p_restart(const struct rp3p_problem *p, double in[RP3P_SIDE_SIZ
 }
 
 /* |step|_1 <= tol |lam|_1 */
-static int rp3p_negligible(const double step[3], const double lam[3], double tol)
+static inline int rp3p_negligible(const double step[3], const double lam[3], double tol)
 {
     return fabs(step[0]) + fabs(step[1]) + fabs(step[2]) <=
            tol * (fabs(lam[0]) + fabs(lam[1]) + fabs(lam[2]));
+}
+
+/* lam finite and positive, and no point (nearly) at the projection centre, where it is not
+ * imaged (branch-free: also the lanes of the batch use it). */
+static inline int rp3p_physical(const double lam[3])
+{
+    const double lo = lam[0] < lam[1] ? (lam[0] < lam[2] ? lam[0] : lam[2])
+                                      : (lam[1] < lam[2] ? lam[1] : lam[2]);
+    const double hi = lam[0] > lam[1] ? (lam[0] > lam[2] ? lam[0] : lam[2])
+                                      : (lam[1] > lam[2] ? lam[1] : lam[2]);
+    return rp3p_finite(lam, 3) & (lam[0] > 0) & (lam[1] > 0) & (lam[2] > 0) &
+           (lo > RP3P_MIN_SCALE_RATIO * hi);
 }
 
 /* Stage polish: Newton on eq. 12 from the start lam (in place); near (a twin root or a
@@ -511,7 +528,7 @@ static int rp3p_negligible(const double step[3], const double lam[3], double tol
  * is a solution: converged, finite, positive, no point (nearly) at the projection centre. */
 static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
 {
-    double in[RP3P_SIDE_SIZE], start[3], step[RP3P_SIDE_NEWTON_STEP_OUT_SIZE], res = -1.0, lo, hi;
+    double in[RP3P_SIDE_SIZE], start[3], step[RP3P_SIDE_NEWTON_STEP_OUT_SIZE], res = -1.0;
     int i, it, accepted = 0, settled = !near;
     for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
     for (i = 0; i < 3; ++i) start[i] = lam[i];
@@ -542,14 +559,7 @@ static int rp3p_polish(const struct rp3p_problem *p, int near, double lam[3])
     }
     for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
     if (res < 0 && !accepted) res = rp3p_residual(in, p->w);
-    if (!(accepted || res <= RP3P_RESIDUAL_TOLERANCE) || !rp3p_finite(lam, 3) || !(lam[0] > 0) ||
-        !(lam[1] > 0) || !(lam[2] > 0))
-        return 0;
-    lo = lam[0] < lam[1] ? (lam[0] < lam[2] ? lam[0] : lam[2])
-                         : (lam[1] < lam[2] ? lam[1] : lam[2]);
-    hi = lam[0] > lam[1] ? (lam[0] > lam[2] ? lam[0] : lam[2])
-                         : (lam[1] > lam[2] ? lam[1] : lam[2]);
-    return lo > RP3P_MIN_SCALE_RATIO * hi; /* else a point is (nearly) at the centre: not imaged */
+    return (accepted || res <= RP3P_RESIDUAL_TOLERANCE) && rp3p_physical(lam);
 }
 
 /* The triad of eq. 6 for lam (orthogonal by construction), kept only if its centres agree
@@ -599,15 +609,11 @@ struct rp3p_solutions {
     int count;
 };
 
-/* |J(lam)^-1|_F^2 for the Jacobian of eq. 12 at lam (the same-root test, see same_root in
- * resection/solver.py): from the adjugate, whose columns are cross products of rows. */
-static double rp3p_inverse_norm2(const struct rp3p_problem *p, const double lam[3])
+/* |J^-1|_F^2 of a row-major 3x3 J (straight-line: also the lanes of the batch use it). */
+static inline double rp3p_adjugate_norm2(const double j[9])
 {
-    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE], adj[9], det, inv2 = 0.0;
+    double adj[9], det, inv2 = 0.0;
     int i;
-    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
-    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
-    side_jacobian(in, j);
     for (i = 0; i < 3; ++i) {
         const double *r1 = j + 3 * ((i + 1) % 3), *r2 = j + 3 * ((i + 2) % 3);
         adj[3 * 0 + i] = r1[1] * r2[2] - r1[2] * r2[1];
@@ -617,6 +623,18 @@ static double rp3p_inverse_norm2(const struct rp3p_problem *p, const double lam[
     det = j[0] * adj[0] + j[1] * adj[3] + j[2] * adj[6];
     for (i = 0; i < 9; ++i) inv2 += adj[i] * adj[i];
     return inv2 / (det * det);
+}
+
+/* |J(lam)^-1|_F^2 for the Jacobian of eq. 12 at lam (the same-root test, see same_root in
+ * resection/solver.py): from the adjugate, whose columns are cross products of rows. */
+static double rp3p_inverse_norm2(const struct rp3p_problem *p, const double lam[3])
+{
+    double in[RP3P_SIDE_SIZE], j[RP3P_SIDE_JACOBIAN_OUT_SIZE];
+    int i;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
+    side_jacobian(in, j);
+    return rp3p_adjugate_norm2(j);
 }
 
 /* Whether two solutions gap2 = |a - b|^2 apart are one root, inv2 = |J(a)^-1|_F^2: within
@@ -646,22 +664,14 @@ static void rp3p_drop(struct rp3p_solutions *s, int pos, double rotation[4][3][3
     }
 }
 
-/* Stage collect: where lam is the same root as a solution already kept (|gap|^2 <= 2 tol^2
- * (|l|^2 + |l'|^2), or rp3p_same_root either way), the one with the smaller residual stays;
- * at most four; kept by increasing lambda of the caller's point 1, the normalisation of the
- * centre undone. */
-static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
-                         const double mean[3], struct rp3p_solutions *s,
-                         double rotation[4][3][3], double centre[4][3])
+/* rp3p_collect, given the residual fit and inv2 = |J(lam)^-1|_F^2 at lam. */
+static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], const double r[9],
+                      const double mean[3], double inv2, double fit, struct rp3p_solutions *s,
+                      double rotation[4][3][3], double centre[4][3])
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
     const int key = p->first;
-    const double inv2 = rp3p_inverse_norm2(p, lam);
-    double in[RP3P_SIDE_SIZE], fit;
     int i, c, pos;
-    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
-    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
-    fit = rp3p_residual(in, p->w);
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
         const double g2 = s->lam[pos][2] - lam[2], gap2 = g0 * g0 + g1 * g1 + g2 * g2;
@@ -692,6 +702,22 @@ static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], cons
         for (c = 0; c < 3; ++c) rotation[pos][i][c] = r[3 * i + c];
     }
     ++s->count;
+}
+
+/* Stage collect: where lam is the same root as a solution already kept (|gap|^2 <= 2 tol^2
+ * (|l|^2 + |l'|^2), or rp3p_same_root either way), the one with the smaller residual stays;
+ * at most four; kept by increasing lambda of the caller's point 1, the normalisation of the
+ * centre undone. */
+static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
+                         const double mean[3], struct rp3p_solutions *s,
+                         double rotation[4][3][3], double centre[4][3])
+{
+    double in[RP3P_SIDE_SIZE];
+    int i;
+    for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
+    for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
+    rp3p_keep(p, lam, r, mean, rp3p_inverse_norm2(p, lam), rp3p_residual(in, p->w), s, rotation,
+              centre);
 }
 
 /* The order in which the solver takes the points (see canonical_order in resection/solver.py):
@@ -734,6 +760,19 @@ static void rp3p_reorder(const double image[3][2], const double object[3][3], do
     }
 }
 
+/* Stages normalise and candidates for the caller's problem, taken in the canonical order;
+ * 0 where the input gives no solution. */
+static int rp3p_prepare(const double image[3][2], const double object[3][3], double z,
+                        struct rp3p_problem *p)
+{
+    double im[3][2], ob[3][3];
+    rp3p_reorder(image, object, im, ob, p->perm);
+    if (!rp3p_normalise((const double(*)[2])im, (const double(*)[3])ob, z, p)) return 0;
+    p->first = p->perm[0] == 0 ? 0 : (p->perm[1] == 0 ? 1 : 2);
+    rp3p_candidates(p);
+    return 1;
+}
+
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
                   double rotation[4][3][3], double centre[4][3])
 {
@@ -746,13 +785,8 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 {
     struct rp3p_problem p;
     struct rp3p_solutions s = {0};
-    double im[3][2], ob[3][3];
     int i, j;
-    rp3p_reorder(image, object, im, ob, p.perm);
-    if (!rp3p_normalise((const double(*)[2])im, (const double(*)[3])ob, camera_constant, &p))
-        return 0;
-    p.first = p.perm[0] == 0 ? 0 : (p.perm[1] == 0 ? 1 : 2);
-    rp3p_candidates(&p);
+    if (!rp3p_prepare(image, object, camera_constant, &p)) return 0;
     for (j = 0; j < p.nroots + p.nextra; ++j) { /* (second candidates are appended) */
         const int near = j >= p.nroots || p.twin[j];
         double lam[3], r[9], mean[3];
@@ -771,13 +805,217 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
     return s.count;
 }
 
+
+/* ---- resection_p3p_batch: the common path of a block of problems in lanes ----
+ * One lane per root of the eliminant: the start, one Newton step, the aligned rotation and
+ * what rp3p_collect needs, by the generated *_lanes kernels and straight-line loops over the
+ * lanes; a lane that needs more (the fallback factor, further Newton steps, the triad) marks
+ * its problem for resection_p3p, as does a near-double root. The lanes repeat the scalar
+ * stages operation for operation, so the solutions are the same bit for bit. */
+
+#define RP3P_BLOCK (RP3P_LANES / 2) /* problems per block at most (most have 1-2 roots) */
+#define RP3P_LANE(k, l) ((k) * RP3P_LANES + (l)) /* value k of lane l */
+#define RP3P_FIN(x) (fabs(x) <= DBL_MAX)         /* isfinite as a compare (vectorises) */
+
+/* The candidates of a block side by side: rows of RP3P_LANES values (structure of arrays,
+ * the layout of the *_lanes kernels); ok: a solution so far, rare: for the single solver. */
+struct rp3p_lanes {
+    double eq12[RP3P_EQ12_SIZE * RP3P_LANES];       /* back_substitution: g, d, the root */
+    double side[RP3P_SIDE_SIZE * RP3P_LANES];       /* eq. 11's form at lambda */
+    double ain[RP3P_ALIGNMENT_IN_SIZE * RP3P_LANES];
+    double cin[RP3P_MEAN_CENTRE_IN_SIZE * RP3P_LANES];
+    double w[3 * RP3P_LANES], lam[3 * RP3P_LANES], step[3 * RP3P_LANES];
+    double rot[RP3P_ALIGNMENT_OUT_SIZE * RP3P_LANES];
+    double orth[RP3P_ORTHONORMALISATION_OUT_SIZE * RP3P_LANES];
+    double mean[3 * RP3P_LANES], f[3 * RP3P_LANES], jac[RP3P_SIDE_JACOBIAN_OUT_SIZE * RP3P_LANES];
+    double fit[RP3P_LANES], inv2[RP3P_LANES];
+    long long ok[RP3P_LANES], rare[RP3P_LANES]; /* (the width of a double: one mask per lane) */
+};
+
+#if RP3P_BACK_SUBSTITUTION_OUT_SIZE != 3 || RP3P_SIDE_NEWTON_STEP_OUT_SIZE != 3 ||            \
+    RP3P_SIDE_RESIDUAL_OUT_SIZE != 3 || RP3P_MEAN_CENTRE_OUT_SIZE != 3 ||                    \
+    RP3P_ORTHONORMALISATION_IN_SIZE != RP3P_ALIGNMENT_OUT_SIZE || RP3P_ALIGNMENT_OUT_SIZE != 9
+#error "the lanes no longer hold what the kernels of the common path read and write"
+#endif
+
+/* Lane l: the root v of problem p. */
+static void rp3p_lanes_load(struct rp3p_lanes *s, const struct rp3p_problem *p, double v, int l)
+{
+    int k;
+    for (k = 0; k < RP3P_GD_SIZE; ++k) s->eq12[RP3P_LANE(RP3P_EQ12_GD + k, l)] = p->gd[k];
+    s->eq12[RP3P_LANE(RP3P_BACK_SUBSTITUTION_IN_v, l)] = v;
+    for (k = 0; k < RP3P_SIDE_SIZE; ++k) s->side[RP3P_LANE(k, l)] = p->side[k];
+    for (k = 0; k < RP3P_ALIGNMENT_IN_SIZE; ++k) s->ain[RP3P_LANE(k, l)] = p->ain[k];
+    for (k = 0; k < RP3P_MEAN_CENTRE_IN_SIZE; ++k) s->cin[RP3P_LANE(k, l)] = p->cin[k];
+    for (k = 0; k < 3; ++k) s->w[RP3P_LANE(k, l)] = p->w[k];
+}
+
+/* Rows at .. at+2 of buf (a kernel input) = lambda of each lane. */
+static void rp3p_lanes_set(double *buf, int at, const double *lam, int m)
+{
+    int k, l;
+    for (k = 0; k < 3; ++k)
+        for (l = 0; l < m; ++l) buf[RP3P_LANE(at + k, l)] = lam[RP3P_LANE(k, l)];
+}
+
+/* rp3p_start in lanes, for a root that is positive and finite and no twin: a start where
+ * lambda1 and the factor from the root are; rare where the fallback factor is not. */
+static void rp3p_lanes_start(struct rp3p_lanes *s, int m)
+{
+    const int other = 3 - RP3P_FALLBACK_INDEX;
+    int l;
+    back_substitution_lanes(s->eq12, s->lam, m);
+    for (l = 0; l < m; ++l) {
+        const double a = s->lam[RP3P_LANE(0, l)], b = s->lam[RP3P_LANE(other, l)];
+        const double fb = s->lam[RP3P_LANE(RP3P_FALLBACK_INDEX, l)];
+        s->ok[l] = RP3P_FIN(a) & (a > 0) & RP3P_FIN(b) & (b > 0);
+        s->rare[l] = s->ok[l] & !(RP3P_FIN(fb) & (fb > 0));
+    }
+}
+
+/* rp3p_polish in lanes away from a double root: the mandatory Newton steps; rare where the
+ * last one is not negligible (the further steps are the single solver's). */
+static void rp3p_lanes_polish(struct rp3p_lanes *s, int m)
+{
+    int it, l, k;
+    for (it = 0; it < RP3P_NEWTON_STEPS; ++it) {
+        rp3p_lanes_set(s->side, RP3P_SIDE_LAM, s->lam, m);
+        side_newton_step_lanes(s->side, s->step, m);
+        for (l = 0; l < m; ++l) {
+            const double a = s->step[RP3P_LANE(0, l)], b = s->step[RP3P_LANE(1, l)];
+            const double c = s->step[RP3P_LANE(2, l)];
+            const int fin = a * 0.0 + b * 0.0 + c * 0.0 == 0.0; /* (rp3p_finite) */
+            for (k = 0; k < 3; ++k) {
+                const double x = s->lam[RP3P_LANE(k, l)];
+                s->lam[RP3P_LANE(k, l)] = fin ? x - s->step[RP3P_LANE(k, l)] : x;
+            }
+        }
+    }
+    for (l = 0; l < m; ++l) {
+        double step[3], lam[3];
+        for (k = 0; k < 3; ++k) {
+            step[k] = s->step[RP3P_LANE(k, l)];
+            lam[k] = s->lam[RP3P_LANE(k, l)];
+        }
+        s->rare[l] |= s->ok[l] & !rp3p_negligible(step, lam, RP3P_ACCEPT_STEP_TOLERANCE);
+        s->ok[l] &= rp3p_physical(lam);
+    }
+}
+
+/* rp3p_rotation in lanes: the aligned R, orthonormalised, and the mean centre; rare where R
+ * is too far from a rotation (the triad is the single solver's). */
+static void rp3p_lanes_rotation(struct rp3p_lanes *s, int m)
+{
+    int l, k;
+    rp3p_lanes_set(s->ain, RP3P_ALIGNMENT_IN_LAM, s->lam, m);
+    rp3p_lanes_set(s->cin, RP3P_MEAN_CENTRE_IN_LAM, s->lam, m);
+    alignment_lanes(s->ain, s->rot, m);
+    orthonormalisation_lanes(s->rot, s->orth, m);
+    for (k = 0; k < 9; ++k)
+        for (l = 0; l < m; ++l)
+            s->cin[RP3P_LANE(RP3P_MEAN_CENTRE_IN_ROT + k, l)] =
+                s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)];
+    mean_centre_lanes(s->cin, s->mean, m);
+    for (l = 0; l < m; ++l) {
+        const double defect = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_defect, l)];
+        double z = 0.0; /* (rp3p_finite of R and the centre) */
+        for (k = 0; k < 9; ++k) z += s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)] * 0.0;
+        for (k = 0; k < 3; ++k) z += s->mean[RP3P_LANE(k, l)] * 0.0;
+        s->rare[l] |= s->ok[l] & !(defect <= RP3P_ORTHOGONALITY_TOLERANCE);
+        s->ok[l] &= z == 0.0;
+    }
+}
+
+/* What rp3p_collect computes, in lanes: the residual of eq. 12 and |J^-1|_F^2 at lambda. */
+static void rp3p_lanes_fit(struct rp3p_lanes *s, int m)
+{
+    int l, k;
+    rp3p_lanes_set(s->side, RP3P_SIDE_LAM, s->lam, m);
+    side_residual_lanes(s->side, s->f, m);
+    side_jacobian_lanes(s->side, s->jac, m);
+    for (l = 0; l < m; ++l) {
+        double j[RP3P_SIDE_JACOBIAN_OUT_SIZE];
+        for (k = 0; k < RP3P_SIDE_JACOBIAN_OUT_SIZE; ++k) j[k] = s->jac[RP3P_LANE(k, l)];
+        s->inv2[l] = rp3p_adjugate_norm2(j);
+        s->fit[l] = rp3p_worst(s->f[RP3P_LANE(RP3P_SIDE_RESIDUAL_OUT_f12, l)],
+                               s->f[RP3P_LANE(RP3P_SIDE_RESIDUAL_OUT_f23, l)],
+                               s->f[RP3P_LANE(RP3P_SIDE_RESIDUAL_OUT_f31, l)],
+                               s->w[RP3P_LANE(0, l)], s->w[RP3P_LANE(1, l)], s->w[RP3P_LANE(2, l)]);
+    }
+}
+
+/* rp3p_collect of the lanes from .. to-1 of problem p, in order; -1 (nothing written) if
+ * one of them is rare. */
+static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_problem *p,
+                              int from, int to, double rotation[4][3][3], double centre[4][3])
+{
+    struct rp3p_solutions sol = {0};
+    int l, k;
+    for (l = from; l < to; ++l)
+        if (s->rare[l]) return -1;
+    for (l = from; l < to; ++l) {
+        double lam[3], r[9], mean[3];
+        if (!s->ok[l]) continue;
+        for (k = 0; k < 3; ++k) {
+            lam[k] = s->lam[RP3P_LANE(k, l)];
+            mean[k] = s->mean[RP3P_LANE(k, l)];
+        }
+        for (k = 0; k < 9; ++k) r[k] = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)];
+        rp3p_keep(p, lam, r, mean, s->inv2[l], s->fit[l], &sol, rotation, centre);
+    }
+    return sol.count;
+}
+
+/* Lanes of problem p from lane m on (its roots that rp3p_start would take); -1 for a
+ * near-double root (the single solver's: the twin starts and second roots). */
+static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_problem *p, int m)
+{
+    int j;
+    for (j = 0; j < p->nroots; ++j)
+        if (p->twin[j]) return -1;
+    for (j = 0; j < p->nroots; ++j)
+        if (p->roots[j] > 0 && isfinite(p->roots[j])) rp3p_lanes_load(s, p, p->roots[j], m++);
+    return m;
+}
+
+/* The first problems of the arrays, as many as fill the lanes: returns how many. */
+static long rp3p_block(long n, const double (*image)[3][2], const double (*object)[3][3],
+                       const double *z, double (*rotation)[4][3][3], double (*centre)[4][3],
+                       int *count)
+{
+    struct rp3p_problem p[RP3P_BLOCK];
+    struct rp3p_lanes s;
+    int first[RP3P_BLOCK + 1], alone[RP3P_BLOCK], b, m = 0, added;
+    for (b = 0; b < n && b < RP3P_BLOCK && m + 4 <= RP3P_LANES; ++b) {
+        first[b] = m;
+        alone[b] = 0;
+        if (!rp3p_prepare(image[b], object[b], z[b], &p[b])) continue;
+        added = rp3p_lanes_add(&s, &p[b], m);
+        alone[b] = added < 0;
+        m = added < 0 ? m : added;
+    }
+    first[b] = m;
+    rp3p_lanes_start(&s, m);
+    rp3p_lanes_polish(&s, m);
+    rp3p_lanes_rotation(&s, m);
+    rp3p_lanes_fit(&s, m);
+    for (n = b, b = 0; b < n; ++b) {
+        int k = first[b] == first[b + 1] && !alone[b] ? 0 : -1; /* (no lanes: no solution) */
+        if (!alone[b] && k < 0)
+            k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], rotation[b], centre[b]);
+        count[b] = k >= 0 ? k : resection_p3p(image[b], object[b], z[b], rotation[b], centre[b]);
+    }
+    return n;
+}
+
 int resection_p3p_batch(long n, const double (*image)[3][2], const double (*object)[3][3],
                         const double *camera_constant, double (*rotation)[4][3][3],
                         double (*centre)[4][3], int *count)
 {
-    long i;
+    long i = 0;
     if (n < 0) return -1;
-    for (i = 0; i < n; ++i)
-        count[i] = resection_p3p(image[i], object[i], camera_constant[i], rotation[i], centre[i]);
+    while (i < n)
+        i += rp3p_block(n - i, image + i, object + i, camera_constant + i, rotation + i,
+                        centre + i, count + i);
     return 0;
 }

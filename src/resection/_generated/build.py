@@ -13,8 +13,8 @@ SOURCE = "c/resection_p3p.c"
 HEADER = "c/resection_p3p.h"
 #: Flags the export must compile with cleanly (no warning; tested with -Werror too).
 STRICT_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic")
-#: Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); never -ffast-math (it breaks the isfinite checks) nor -march=native (wheels).
-EXTENSION_CFLAGS = ("-std=c99", "-O3")
+#: Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); sqrt without errno (the solver reads none) is one instruction, which lets the batch's loops over lanes vectorise (the same IEEE square root); never -ffast-math (it breaks the isfinite checks) nor -march=native (wheels).
+EXTENSION_CFLAGS = ("-std=c99", "-O3", "-fno-math-errno")
 #: The same for MSVC (no -std=c99; its C mode accepts the export).
 MSVC_CFLAGS = ("/O2",)
 #: sqrt, cbrt, ...: libm where it is separate (not with MSVC).
