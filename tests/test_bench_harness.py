@@ -32,11 +32,12 @@ def test_harness_compiles_without_a_warning(tmp_path: Path) -> None:
     assert res.returncode == 0 and not res.stderr.strip(), res.stderr
 
 
-def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path) -> None:
-    # both protocols in one set: one build of each program
+@pytest.mark.parametrize("batch", [False, True])
+def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path, batch: bool) -> None:
+    # both protocols in one set: one build of each program (batch: resection_p3p_batch)
     sets = [bench.PROTOCOLS[p](300, np.random.default_rng(11)) for p in sorted(bench.PROTOCOLS)]
     prob = bench.Problems(*(np.concatenate(f) for f in zip(*map(astuple, sets), strict=True)))
-    sol, seconds = bench.solve_c(prob, reps=1)
+    sol, seconds = bench.solve_c(prob, reps=1, batch=batch)
     assert seconds > 0
     solve = c_export.load(c_export.build(tmp_path))
     for i in range(len(prob)):

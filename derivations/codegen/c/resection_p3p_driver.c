@@ -838,15 +838,33 @@ struct rp3p_lanes {
 #error "the lanes no longer hold what the kernels of the common path read and write"
 #endif
 
+/* The inputs the lanes do not compute (lambda and R are theirs): all the others. */
+#if RP3P_SIDE_SIZE != RP3P_IMAGE_SIZE + 6 + 3 + 3 ||                                         \
+    RP3P_ALIGNMENT_IN_SIZE != 9 + RP3P_IMAGE_SIZE + 3 ||                                      \
+    RP3P_MEAN_CENTRE_IN_SIZE != 3 + RP3P_IMAGE_SIZE + 3 + 9
+#error "a kernel of the lanes reads an input that rp3p_lanes_load does not copy"
+#endif
+
+/* Rows at .. at+count-1 of lane l of buf from v[at ..]. */
+static void rp3p_lanes_row(double *buf, const double *v, int at, int count, int l)
+{
+    int k;
+    for (k = at; k < at + count; ++k) buf[RP3P_LANE(k, l)] = v[k];
+}
+
 /* Lane l: the root v of problem p. */
 static void rp3p_lanes_load(struct rp3p_lanes *s, const struct rp3p_problem *p, double v, int l)
 {
     int k;
     for (k = 0; k < RP3P_GD_SIZE; ++k) s->eq12[RP3P_LANE(RP3P_EQ12_GD + k, l)] = p->gd[k];
     s->eq12[RP3P_LANE(RP3P_BACK_SUBSTITUTION_IN_v, l)] = v;
-    for (k = 0; k < RP3P_SIDE_SIZE; ++k) s->side[RP3P_LANE(k, l)] = p->side[k];
-    for (k = 0; k < RP3P_ALIGNMENT_IN_SIZE; ++k) s->ain[RP3P_LANE(k, l)] = p->ain[k];
-    for (k = 0; k < RP3P_MEAN_CENTRE_IN_SIZE; ++k) s->cin[RP3P_LANE(k, l)] = p->cin[k];
+    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_IMAGE, RP3P_IMAGE_SIZE, l);
+    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_SIDE, 6, l);
+    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_DIST, 3, l);
+    rp3p_lanes_row(s->ain, p->ain, RP3P_ALIGNMENT_IN_DUAL, 9, l);
+    rp3p_lanes_row(s->ain, p->ain, RP3P_ALIGNMENT_IN_IMAGE, RP3P_IMAGE_SIZE, l);
+    rp3p_lanes_row(s->cin, p->cin, RP3P_MEAN_CENTRE_IN_MEAN, 3, l);
+    rp3p_lanes_row(s->cin, p->cin, RP3P_MEAN_CENTRE_IN_IMAGE, RP3P_IMAGE_SIZE, l);
     for (k = 0; k < 3; ++k) s->w[RP3P_LANE(k, l)] = p->w[k];
 }
 

@@ -63,10 +63,11 @@ def compiler_version(path: str | None) -> str | None:
 
 
 def c_loop(
-    image: Array, objects: Array, camera_constant: Array, reps: int = 3
+    image: Array, objects: Array, camera_constant: Array, reps: int = 3, *, batch: bool = False
 ) -> tuple[NDArray[np.int32], Array, Array, float]:
-    """``resection_p3p`` on N problems in a C loop: (count (N,), rotation (N, 4, 3, 3),
-    centre (N, 4, 3), best time of ``reps`` passes in seconds)."""
+    """``resection_p3p`` on N problems in a C loop (``batch``: one ``resection_p3p_batch``
+    call): (count (N,), rotation (N, 4, 3, 3), centre (N, 4, 3), best time of ``reps``
+    passes in seconds)."""
     cc = c_export.compiler()
     if cc is None:
         raise SolverUnavailable("no C compiler (set CC or install cc)")
@@ -90,7 +91,8 @@ def c_loop(
         with open(d / "in.bin", "wb") as f:
             f.write(ctypes.c_long(n))
             f.write(np.ascontiguousarray(data, dtype=np.float64).tobytes())
-        subprocess.run([str(exe), str(d / "in.bin"), str(d / "out.bin"), str(reps)], check=True)
+        args = [str(exe), str(d / "in.bin"), str(d / "out.bin"), str(reps)]
+        subprocess.run([*args, "batch"] if batch else args, check=True)
         raw = (d / "out.bin").read_bytes()
     best = float(np.frombuffer(raw[:8], dtype=np.float64)[0])
     count = np.frombuffer(raw[8 : 8 + 4 * n], dtype=np.int32).copy()

@@ -25,6 +25,7 @@ SOLVERS: dict[str, Adapter] = {
     "resection.p3p_batch (compiled)": adapters.solve_batch,
     "resection.p3p_batch (numpy)": functools.partial(adapters.solve_batch, backend="numpy"),
     C_EXPORT: adapters.solve_c,
+    "C export batch (C loop)": functools.partial(adapters.solve_c, batch=True),
     POSELIB_CPP: adapters.solve_poselib_cpp,
     POSELIB_LOOP: adapters.solve_poselib,
     "cv2.solveP3P (Python loop)": adapters.solve_opencv,
