@@ -773,6 +773,25 @@ static int rp3p_prepare(const double image[3][2], const double object[3][3], dou
     return 1;
 }
 
+/* The solver after rp3p_prepare: each candidate started, polished, posed and collected. */
+static void rp3p_solve(struct rp3p_problem *p, struct rp3p_solutions *s,
+                       double rotation[4][3][3], double centre[4][3])
+{
+    int j;
+    for (j = 0; j < p->nroots + p->nextra; ++j) { /* (second candidates are appended) */
+        const int near = j >= p->nroots || p->twin[j];
+        double lam[3], r[9], mean[3];
+        if (!rp3p_start(p, j, lam) || !rp3p_polish(p, near, lam)) continue;
+        /* two solutions close to one double root can both be missed by Newton from the twin
+         * starts: from a converged near candidate also start at the second root along the
+         * null direction of J (duplicates are dropped by rp3p_collect) */
+        if (near && !(j >= p->nroots && p->second[j - p->nroots]) && p->nextra < 4 &&
+            rp3p_second_root(p->side, lam, p->extra[p->nextra]))
+            p->second[p->nextra++] = 1;
+        if (rp3p_rotation(p, lam, r, mean)) rp3p_collect(p, lam, r, mean, s, rotation, centre);
+    }
+}
+
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
                   double rotation[4][3][3], double centre[4][3])
 {
@@ -787,18 +806,7 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
     struct rp3p_solutions s = {0};
     int i, j;
     if (!rp3p_prepare(image, object, camera_constant, &p)) return 0;
-    for (j = 0; j < p.nroots + p.nextra; ++j) { /* (second candidates are appended) */
-        const int near = j >= p.nroots || p.twin[j];
-        double lam[3], r[9], mean[3];
-        if (!rp3p_start(&p, j, lam) || !rp3p_polish(&p, near, lam)) continue;
-        /* two solutions close to one double root can both be missed by Newton from the twin
-         * starts: from a converged near candidate also start at the second root along the
-         * null direction of J (duplicates are dropped by rp3p_collect) */
-        if (near && !(j >= p.nroots && p.second[j - p.nroots]) && p.nextra < 4 &&
-            rp3p_second_root(p.side, lam, p.extra[p.nextra]))
-            p.second[p.nextra++] = 1;
-        if (rp3p_rotation(&p, lam, r, mean)) rp3p_collect(&p, lam, r, mean, &s, rotation, centre);
-    }
+    rp3p_solve(&p, &s, rotation, centre);
     if (scales != NULL) /* lambda for (x/z, y/z, -1) and a unit object scale -> input units */
         for (j = 0; j < s.count; ++j)
             for (i = 0; i < 3; ++i) scales[j][p.perm[i]] = s.lam[j][i] * (p.scale * p.inv_z);
@@ -809,8 +817,8 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 /* ---- resection_p3p_batch: the common path of a block of problems in lanes ----
  * One lane per root of the eliminant: the start, one Newton step, the aligned rotation and
  * what rp3p_collect needs, by the generated *_lanes kernels and straight-line loops over the
- * lanes; a lane that needs more (the fallback factor, further Newton steps, the triad) marks
- * its problem for resection_p3p, as does a near-double root. The lanes repeat the scalar
+ * lanes; a lane that needs more (the fallback factor, further Newton steps, the triad) hands
+ * its problem to the single solver (rp3p_solve), as does a near-double root. The lanes repeat the scalar
  * stages operation for operation, so the solutions are the same bit for bit. */
 
 #define RP3P_BLOCK (RP3P_LANES / 2) /* problems per block at most (most have 1-2 roots) */
@@ -1021,7 +1029,12 @@ static long rp3p_block(long n, const double (*image)[3][2], const double (*objec
         int k = first[b] == first[b + 1] && !alone[b] ? 0 : -1; /* (no lanes: no solution) */
         if (!alone[b] && k < 0)
             k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], rotation[b], centre[b]);
-        count[b] = k >= 0 ? k : resection_p3p(image[b], object[b], z[b], rotation[b], centre[b]);
+        if (k < 0) { /* resection_p3p, from the problem prepared already */
+            struct rp3p_solutions sol = {0};
+            rp3p_solve(&p[b], &sol, rotation[b], centre[b]);
+            k = sol.count;
+        }
+        count[b] = k;
     }
     return n;
 }
