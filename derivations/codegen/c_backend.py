@@ -5,7 +5,10 @@ its ``#include "resection_p3p_kernels.h"``.
 Every kernel is a ``static void name(const double in[], double out[])``; its layout is
 emitted as ``RP3P_<NAME>_IN_<input>`` / ``_OUT_<output>`` offsets, ``_IN_SIZE`` /
 ``_OUT_SIZE``, and ``_IN_<BLOCK>`` / ``_OUT_<BLOCK>`` for each of :data:`BLOCKS` that occurs
-contiguously and in order, so the driver has no magic offsets.
+contiguously and in order, so the driver has no magic offsets. The kernels of the batch's
+common path (:data:`LANE_KERNELS`) are emitted also as ``name_lanes(in, out, n)`` over
+``n`` <= ``RP3P_LANES`` problems in structure-of-arrays form: the same expressions in a loop
+the compiler vectorises.
 """
 
 from __future__ import annotations
