@@ -182,12 +182,21 @@ def test_batch_of_one_and_of_odd_sizes(strict: Path) -> None:
         _assert_same(*_run(strict, prob.image[:n], prob.objects[:n], prob.camera_constant[:n]))
 
 
+def _sanitizers_available(directory: Path, flags: tuple[str, ...]) -> bool:
+    """Whether the compiler builds and runs a trivial program with ``flags``."""
+    (directory / "probe.c").write_text("int main(void) { return 0; }\n", encoding="utf-8")
+    exe = directory / "probe"
+    cmd = [c_export.compiler(), *flags, str(directory / "probe.c"), "-o", str(exe)]
+    if subprocess.run(cmd, capture_output=True, check=False).returncode != 0:
+        return False
+    return subprocess.run([str(exe)], capture_output=True, check=False).returncode == 0
+
+
 def test_batch_under_sanitizers(tmp_path: Path) -> None:
     flags = ("-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
-    try:
-        exe = _build(tmp_path, flags)
-    except RuntimeError as e:
-        pytest.skip(f"no sanitizer runtime for this compiler: {str(e)[-200:]}")
+    if not _sanitizers_available(tmp_path, flags):
+        pytest.skip("no sanitizer runtime for this compiler")
+    exe = _build(tmp_path, flags)  # a warning of the export under these flags fails here
     prob = aerial_protocol(3_000, np.random.default_rng(45))
     _assert_same(*_run(exe, prob.image, prob.objects, prob.camera_constant))
     _assert_same(*_run(exe, *_hostile(np.random.default_rng(46))))

@@ -125,7 +125,7 @@ def _functions(text: str) -> dict[str, int]:
     """Function name -> number of lines (signature to closing brace) of C at file scope."""
     out, name, start = {}, None, 0
     for n, line in enumerate(text.splitlines()):
-        match = re.match(r"^(?:static )?(?:int|double|void) (\w+)\(", line)
+        match = re.match(r"^(?:static )?(?:inline )?(?:int|long|double|void) (\w+)\(", line)
         if match:
             name, start = match.group(1), n
         elif line == "}" and name:
@@ -137,6 +137,7 @@ def test_driver_is_split_into_the_named_stages() -> None:
     lengths = _functions(DRIVER.read_text())
     stages = ("rp3p_normalise", "rp3p_candidates", "rp3p_polish", "rp3p_rotation", "rp3p_collect")
     assert set(stages) <= set(lengths), set(stages) - set(lengths)
+    assert {"rp3p_same_root", "rp3p_physical", "rp3p_block", "rp3p_prep_quartic"} <= set(lengths)
     assert max(lengths.values()) <= 60, lengths
     assert lengths["resection_p3p_scales"] <= 30  # a sequence of stage calls
 

@@ -22,11 +22,13 @@ SETTINGS: dict[str, tuple[object, str]] = {
         "Flags the export must compile with cleanly (no warning; tested with -Werror too).",
     ),
     "EXTENSION_CFLAGS": (
-        ("-std=c99", "-O3", "-fno-math-errno"),
+        ("-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math"),
         "Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into "
         "FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); sqrt "
-        "without errno (the solver reads none) is one instruction, which lets the batch's "
-        "loops over lanes vectorise (the same IEEE square root); never "
+        "without errno (the solver reads none) is one instruction, and without traps (the "
+        "solver enables none) a select of a division or a product may be evaluated on both "
+        "sides: both let the batch's loops over lanes vectorise, with the same IEEE results; "
+        "never "
         "-ffast-math (it breaks the isfinite checks) nor -march=native (wheels).",
     ),
     "MSVC_CFLAGS": (("/O2",), "The same for MSVC (no -std=c99; its C mode accepts the export)."),

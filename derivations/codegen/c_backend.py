@@ -103,6 +103,9 @@ LANES = 32
 
 #: The kernels of the batch's common path, emitted also as ``<name>_lanes``.
 LANE_KERNELS = (
+    "scale_system",
+    "object_dual_basis",
+    "eliminant",
     "back_substitution",
     "side_newton_step",
     "side_residual",

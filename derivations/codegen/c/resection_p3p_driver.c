@@ -389,15 +389,27 @@ static int rp3p_normalise(const double image[3][2], const double object[3][3], d
     return 1;
 }
 
-/* Stage candidates: g, d of eq. 12 and the roots of the eliminant, each marked twin when
- * another root is (nearly) equal: two solutions sharing v, e.g. lambda1 = lambda3, where the
- * linear back-substitution of the fallback factor is 0/0 (treated as failed in rp3p_start). */
-static void rp3p_candidates(struct rp3p_problem *p)
+/* Marks each root of the eliminant that another root (nearly) equals; no second candidates
+ * yet. */
+static void rp3p_twins(struct rp3p_problem *p)
 {
-    double e[RP3P_ELIMINANT_OUT_SIZE];
     int i, j;
+    p->nextra = 0;
+    for (j = 0; j < 4; ++j) p->second[j] = 0;
+    for (j = 0; j < p->nroots; ++j) {
+        p->twin[j] = 0;
+        for (i = 0; i < p->nroots; ++i)
+            if (i != j && fabs(p->roots[i] - p->roots[j]) <= RP3P_TWIN * fabs(p->roots[j]))
+                p->twin[j] = 1;
+    }
+}
+
+/* What the stages after candidates read of g, d: w = 1 / d, eq. 11's form (image, image
+ * differences, D) and lip2 = L^2 / 4, L the Lipschitz constant of J. */
+static void rp3p_side_data(struct rp3p_problem *p)
+{
     const double *img = p->data + RP3P_SCALE_SYSTEM_IN_IMAGE;
-    scale_system(p->data, p->gd);
+    int i;
     for (i = 0; i < 3; ++i) {
         p->w[i] = 1.0 / p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
         p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
@@ -415,16 +427,19 @@ static void rp3p_candidates(struct rp3p_problem *p)
         const double t = sqrt(si) + sqrt(sk);
         p->lip2 += t * t * (si + sk);
     }
+}
+
+/* Stage candidates: g, d of eq. 12 and the roots of the eliminant, each marked twin when
+ * another root is (nearly) equal: two solutions sharing v, e.g. lambda1 = lambda3, where the
+ * linear back-substitution of the fallback factor is 0/0 (treated as failed in rp3p_start). */
+static void rp3p_candidates(struct rp3p_problem *p)
+{
+    double e[RP3P_ELIMINANT_OUT_SIZE];
+    scale_system(p->data, p->gd);
+    rp3p_side_data(p);
     eliminant(p->gd, e);
     p->nroots = rp3p_quartic_roots(e, p->roots);
-    p->nextra = 0;
-    for (j = 0; j < 4; ++j) p->second[j] = 0;
-    for (j = 0; j < p->nroots; ++j) {
-        p->twin[j] = 0;
-        for (i = 0; i < p->nroots; ++i)
-            if (i != j && fabs(p->roots[i] - p->roots[j]) <= RP3P_TWIN * fabs(p->roots[j]))
-                p->twin[j] = 1;
-    }
+    rp3p_twins(p);
 }
 
 /* Adds lam with the fallback factor replaced by value as a second candidate (up to four). */
@@ -1004,28 +1019,338 @@ static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_problem *p, in
     return m;
 }
 
-/* The first problems of the arrays, as many as fill the lanes: returns how many. */
-static long rp3p_block(long n, const double (*image)[3][2], const double (*object)[3][3],
-                       const double *z, double (*rotation)[4][3][3], double (*centre)[4][3],
-                       int *count)
+/* ---- the preparation of a block in lanes: problem b of the block in lane b ----
+ * rp3p_prepare for up to RP3P_BLOCK problems side by side, operation for operation: the
+ * canonical order and the normalisation by selects, scale_system, object_dual_basis and
+ * eliminant as lane kernels, Ferrari's quartic with only the cube root or the arc cosine of
+ * its resolvent outside the vector loops; rp3p_prep_store then leaves each problem as
+ * rp3p_prepare does, for the lanes of its roots or the single solver. */
+
+#define RP3P_SEL3(k, a, b, c) ((k) == 0.0 ? (a) : ((k) == 1.0 ? (b) : (c))) /* (a, b, c)[k] */
+
+/* A block of problems side by side (rows of RP3P_LANES values, the kernels' layout). */
+struct rp3p_prep {
+    double src[15 * RP3P_LANES], z[RP3P_LANES];                   /* the caller's order */
+    double im[6 * RP3P_LANES], ob[9 * RP3P_LANES];                 /* the canonical order */
+    double perm[3 * RP3P_LANES];                                   /* rp3p_problem.perm */
+    double obj[9 * RP3P_LANES], centroid[3 * RP3P_LANES], scale[RP3P_LANES], inv_z[RP3P_LANES];
+    double data[RP3P_SCALE_SYSTEM_IN_SIZE * RP3P_LANES];
+    double sides[RP3P_OBJECT_DUAL_BASIS_IN_SIZE * RP3P_LANES], mean[3 * RP3P_LANES];
+    double dual[RP3P_OBJECT_DUAL_BASIS_OUT_SIZE * RP3P_LANES];
+    double gd[RP3P_GD_SIZE * RP3P_LANES], e[RP3P_ELIMINANT_OUT_SIZE * RP3P_LANES];
+    double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
+    double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
+    long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
+};
+
+#if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
+#error "the prepared block no longer holds what the kernels of the preparation write"
+#endif
+
+/* The caller's problems into rows: src row 2i + c is image coordinate c of point i, row
+ * 6 + 3i + c object coordinate c of point i. */
+static void rp3p_prep_load(struct rp3p_prep *q, const double (*image)[3][2],
+                           const double (*object)[3][3], const double *z, int m)
 {
-    struct rp3p_problem p[RP3P_BLOCK];
+    const double *im = &image[0][0][0], *ob = &object[0][0][0];
+    int b, k;
+    for (k = 0; k < 6; ++k)
+        for (b = 0; b < m; ++b) q->src[RP3P_LANE(k, b)] = im[6 * b + k];
+    for (k = 0; k < 9; ++k)
+        for (b = 0; b < m; ++b) q->src[RP3P_LANE(6 + k, b)] = ob[9 * b + k];
+    for (b = 0; b < m; ++b) q->z[b] = z[b];
+}
+
+/* rp3p_canonical_order and rp3p_reorder in lanes: im, ob in the canonical order. */
+static void rp3p_prep_order(struct rp3p_prep *q, int m)
+{
+    int b, v, c, i;
+    for (b = 0; b < m; ++b) {
+        const double *o = q->src + RP3P_LANE(6, b); /* (coordinate c of point v at 3v + c) */
+        double big = 0.0, side[3], inv, apex, next, prev, p0;
+        for (v = 0; v < 9; ++v) big = fabs(o[v * RP3P_LANES]) > big ? fabs(o[v * RP3P_LANES]) : big;
+        inv = 1.0 / big; /* (evaluated before the select, so that the loop vectorises) */
+        inv = big > 0 ? inv : 1.0;
+        for (v = 0; v < 3; ++v) { /* side[v]: opposite vertex v */
+            side[v] = 0.0;
+            for (c = 0; c < 3; ++c) {
+                const double d = o[(3 * ((v + 1) % 3) + c) * RP3P_LANES] * inv -
+                                 o[(3 * ((v + 2) % 3) + c) * RP3P_LANES] * inv;
+                side[v] += d * d;
+            }
+        }
+        apex = side[1] > side[0] ? 1.0 : 0.0;
+        apex = side[2] > (apex == 1.0 ? side[1] : side[0]) ? 2.0 : apex;
+        next = apex == 2.0 ? 0.0 : apex + 1.0;
+        prev = apex == 0.0 ? 2.0 : apex - 1.0;
+        p0 = RP3P_SEL3(prev, side[0], side[1], side[2]) >=
+                     RP3P_SEL3(next, side[0], side[1], side[2])
+                 ? next
+                 : prev;
+        q->perm[RP3P_LANE(0, b)] = p0;
+        q->perm[RP3P_LANE(1, b)] = apex;
+        q->perm[RP3P_LANE(2, b)] = 3.0 - p0 - apex;
+        for (i = 0; i < 3; ++i) {
+            const double k = q->perm[RP3P_LANE(i, b)], *s = q->src + b;
+            for (c = 0; c < 2; ++c)
+                q->im[RP3P_LANE(2 * i + c, b)] = RP3P_SEL3(
+                    k, s[c * RP3P_LANES], s[(2 + c) * RP3P_LANES], s[(4 + c) * RP3P_LANES]);
+            for (c = 0; c < 3; ++c)
+                q->ob[RP3P_LANE(3 * i + c, b)] = RP3P_SEL3(
+                    k, o[c * RP3P_LANES], o[(3 + c) * RP3P_LANES], o[(6 + c) * RP3P_LANES]);
+        }
+    }
+}
+
+/* The differences of eq. 7, the object sides of the alignment (B^-1 by object_dual_basis)
+ * and the mean object point of rp3p_normalise, in lanes. */
+static void rp3p_prep_sides(struct rp3p_prep *q, int m)
+{
+    int b, i, c;
+    for (b = 0; b < m; ++b)
+        for (c = 0; c < 3; ++c) {
+            const double *obj = q->obj + RP3P_LANE(c, b); /* (coordinate c of point i at 3i) */
+            for (i = 0; i < 3; ++i)
+                q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_DIFFS + 3 * i + c, b)] =
+                    obj[3 * i * RP3P_LANES] - obj[3 * ((i + 1) % 3) * RP3P_LANES];
+            q->sides[RP3P_LANE(RP3P_OBJECT_DUAL_BASIS_IN_X12 + c, b)] =
+                q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_X12 + c, b)];
+            q->sides[RP3P_LANE(RP3P_OBJECT_DUAL_BASIS_IN_X31 + c, b)] =
+                q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_X31 + c, b)];
+            q->mean[RP3P_LANE(c, b)] =
+                (obj[0] + obj[3 * RP3P_LANES] + obj[6 * RP3P_LANES]) * (1.0 / 3.0);
+        }
+    object_dual_basis_lanes(q->sides, q->dual, m);
+}
+
+/* rp3p_normalise in lanes (the checks as masks: ok). */
+static void rp3p_prep_normalise(struct rp3p_prep *q, int m)
+{
+    int b, i, c;
+    for (b = 0; b < m; ++b) {
+        double fin = 0.0, big = 0.0, inv;
+        for (i = 0; i < 6; ++i) fin += q->im[RP3P_LANE(i, b)] * 0.0;
+        for (i = 0; i < 9; ++i) fin += q->ob[RP3P_LANE(i, b)] * 0.0;
+        for (c = 0; c < 3; ++c) {
+            double cen = 0.0;
+            for (i = 0; i < 3; ++i) cen += q->ob[RP3P_LANE(3 * i + c, b)] * (1.0 / 3.0);
+            q->centroid[RP3P_LANE(c, b)] = cen;
+        }
+        for (i = 0; i < 3; ++i)
+            for (c = 0; c < 3; ++c) {
+                const double a =
+                    fabs(q->ob[RP3P_LANE(3 * i + c, b)] - q->centroid[RP3P_LANE(c, b)]);
+                big = a > big ? a : big;
+            }
+        q->ok[b] = (q->z[b] > 0) & RP3P_FIN(q->z[b]) & (fin == 0.0) & (big > 0) & RP3P_FIN(big);
+        q->scale[b] = big;
+        inv = 1.0 / big;
+        q->inv_z[b] = 1.0 / q->z[b];
+        for (i = 0; i < 6; ++i)
+            q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_IMAGE + i, b)] =
+                q->im[RP3P_LANE(i, b)] * q->inv_z[b];
+        q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_z, b)] = 1.0;
+        for (i = 0; i < 9; ++i)
+            q->obj[RP3P_LANE(i, b)] =
+                (q->ob[RP3P_LANE(i, b)] - q->centroid[RP3P_LANE(i % 3, b)]) * inv;
+    }
+    rp3p_prep_sides(q, m);
+}
+
+/* w = 1 / d and lip2 of rp3p_side_data, in lanes. */
+static void rp3p_prep_side_data(struct rp3p_prep *q, int m)
+{
+    int b, i;
+    for (b = 0; b < m; ++b) {
+        const double *img = q->data + RP3P_LANE(RP3P_SCALE_SYSTEM_IN_IMAGE, b);
+        double lip2 = 0.0;
+        for (i = 0; i < 3; ++i) {
+            const int k = (i + 1) % 3;
+            const double xi = img[2 * i * RP3P_LANES], yi = img[(2 * i + 1) * RP3P_LANES];
+            const double xk = img[2 * k * RP3P_LANES], yk = img[(2 * k + 1) * RP3P_LANES];
+            const double si = xi * xi + yi * yi + 1.0, sk = xk * xk + yk * yk + 1.0;
+            const double t = sqrt(si) + sqrt(sk);
+            lip2 += t * t * (si + sk);
+            q->w[RP3P_LANE(i, b)] = 1.0 / q->gd[RP3P_LANE(RP3P_SCALE_SYSTEM_OUT_d12 + i, b)];
+        }
+        q->lip2[b] = lip2;
+    }
+}
+
+/* Ferrari's method in lanes: the depressed quartic u^4 + p u^2 + q u + r in u = root + b / 4,
+ * its resolvent cubic (coefficients cc, cd after p), m its largest root, s2 = sqrt(2 m),
+ * t (rp3p_quartic_roots); use: 0 no roots, 1 roots, 2 roots of the flipped polynomial. */
+struct rp3p_ferrari {
+    double b[RP3P_LANES], p[RP3P_LANES], q[RP3P_LANES], r[RP3P_LANES], cc[RP3P_LANES];
+    double cd[RP3P_LANES], m[RP3P_LANES], s2[RP3P_LANES], t[RP3P_LANES];
+    long long use[RP3P_LANES];
+};
+
+/* rp3p_cubic_largest_root in lanes, (b, c, d) = (p, cc, cd) -> m: the cube root or the arc
+ * cosine (the library calls of the single solver) in a loop of their own. */
+static void rp3p_prep_cubic(struct rp3p_ferrari *f, int m)
+{
+    double p[RP3P_LANES], q[RP3P_LANES], big[RP3P_LANES], rho[RP3P_LANES], ca[RP3P_LANES];
+    long long one[RP3P_LANES]; /* disc > 0: one real root, Cardano */
+    int l;
+    for (l = 0; l < m; ++l) {
+        const double b = f->p[l], c = f->cc[l], d = f->cd[l];
+        double disc, r, a;
+        p[l] = c - b * b * (1.0 / 3.0);
+        q[l] = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d;
+        disc = 0.25 * q[l] * q[l] + p[l] * p[l] * p[l] * (1.0 / 27.0);
+        one[l] = disc > 0;
+        big[l] = -0.5 * q[l] - copysign(sqrt(disc > 0 ? disc : 0.0), q[l]);
+        r = sqrt(p[l] < 0 ? p[l] * (-1.0 / 3.0) : 0.0);
+        a = -0.5 * q[l] / (r * r * r);
+        a = r > 0 ? a : 0.0;
+        ca[l] = a > 1.0 ? 1.0 : (a < -1.0 ? -1.0 : a);
+        rho[l] = r;
+    }
+    for (l = 0; l < m; ++l) f->m[l] = one[l] ? cbrt(big[l]) : cos(acos(ca[l]) * (1.0 / 3.0));
+    for (l = 0; l < m; ++l) {
+        const double w = f->m[l], cardano = w - p[l] / (3.0 * w);
+        f->m[l] = (one[l] ? (w != 0 ? cardano : 0.0) : 2.0 * rho[l] * w) - f->p[l] * (1.0 / 3.0);
+    }
+}
+
+/* The quadratic factor k (sg = -1, +1) of Ferrari's quartic in lanes: its two roots where
+ * they are real or near-real (pair), inverted for a flipped polynomial. */
+static void rp3p_prep_factor(struct rp3p_prep *restrict q, struct rp3p_ferrari *restrict f,
+                             int k, int m)
+{
+    const double sg = k ? 1.0 : -1.0;
+    int l;
+    for (l = 0; l < m; ++l) {
+        const double b = f->b[l], bq = sg * f->s2[l], cq = 0.5 * f->p[l] + f->m[l] - sg * f->t[l];
+        const double disc = bq * bq - 4.0 * cq, sd = sqrt(fabs(disc));
+        const double y1 = -0.5 * (bq + copysign(sd, bq)), ratio = cq / y1;
+        const double y2 = y1 != 0 ? ratio : -0.5 * (bq - copysign(sd, bq));
+        const double r0 = disc >= 0 ? y1 - 0.25 * b : -0.5 * bq - 0.5 * sd - 0.25 * b;
+        const double r1 = disc >= 0 ? y2 - 0.25 * b : -0.5 * bq + 0.5 * sd - 0.25 * b;
+        const double i0 = 1.0 / r0, i1 = 1.0 / r1;
+        const long long flip = f->use[l] > 1;
+        const long long near = 0.5 * sd <= RP3P_NEAR_REAL * (1.0 + fabs(0.5 * bq));
+        q->pair[RP3P_LANE(k, l)] = (f->use[l] != 0) & ((disc >= 0) | near);
+        q->roots[RP3P_LANE(2 * k, l)] = flip ? i0 : r0;
+        q->roots[RP3P_LANE(2 * k + 1, l)] = flip ? i1 : r1;
+    }
+}
+
+/* rp3p_quartic_roots in lanes on the eliminants e of the block. */
+static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
+{
+    struct rp3p_ferrari f;
+    int l;
+    for (l = 0; l < m; ++l) {
+        const double *e = q->e + l;
+        const int flip = fabs(e[4 * RP3P_LANES]) > fabs(e[0]);
+        const double fin = e[0] * 0.0 + e[RP3P_LANES] * 0.0 + e[2 * RP3P_LANES] * 0.0 +
+                           e[3 * RP3P_LANES] * 0.0 + e[4 * RP3P_LANES] * 0.0;
+        const double k0 = flip ? e[4 * RP3P_LANES] : e[0], k4 = flip ? e[0] : e[4 * RP3P_LANES];
+        const double k1 = flip ? e[3 * RP3P_LANES] : e[RP3P_LANES];
+        const double k3 = flip ? e[RP3P_LANES] : e[3 * RP3P_LANES], inv = 1.0 / k0;
+        const double c = e[2 * RP3P_LANES] * inv, d = k3 * inv, b = k1 * inv, bb = b * b;
+        f.b[l] = b;
+        f.use[l] = ((fin == 0.0) & (k0 != 0)) * (1 + flip);
+        f.p[l] = c - 0.375 * bb;
+        f.q[l] = (0.125 * bb - 0.5 * c) * b + d;
+        f.r[l] = ((-0.01171875 * bb + 0.0625 * c) * b - 0.25 * d) * b + k4 * inv;
+        f.cc[l] = 0.25 * f.p[l] * f.p[l] - f.r[l];
+        f.cd[l] = -0.125 * f.q[l] * f.q[l];
+    }
+    rp3p_prep_cubic(&f, m);
+    for (l = 0; l < m; ++l) {
+        const double x = f.m[l] > 0 ? f.m[l] : 0.0, h = x + 0.5 * f.p[l], u = h * h - f.r[l];
+        f.m[l] = x;
+        f.s2[l] = sqrt(2.0 * x);
+        f.t[l] = copysign(sqrt(u > 0 ? u : 0.0), f.q[l]);
+    }
+    rp3p_prep_factor(q, &f, 0, m);
+    rp3p_prep_factor(q, &f, 1, m);
+}
+
+/* Problem b of the prepared block, left in p as rp3p_prepare leaves it; 0 where it has no
+ * solution to look for. */
+static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem *p)
+{
+    int i, c, k;
+    if (!q->ok[b]) return 0;
+    for (i = 0; i < 3; ++i) {
+        p->perm[i] = (int)q->perm[RP3P_LANE(i, b)];
+        p->centroid[i] = q->centroid[RP3P_LANE(i, b)];
+        p->cin[RP3P_MEAN_CENTRE_IN_MEAN + i] = q->mean[RP3P_LANE(i, b)];
+        for (c = 0; c < 3; ++c) p->obj[i][c] = q->obj[RP3P_LANE(3 * i + c, b)];
+    }
+    p->first = p->perm[0] == 0 ? 0 : (p->perm[1] == 0 ? 1 : 2);
+    p->scale = q->scale[b];
+    p->inv_z = q->inv_z[b];
+    for (k = 0; k < RP3P_SCALE_SYSTEM_IN_SIZE; ++k) p->data[k] = q->data[RP3P_LANE(k, b)];
+    for (k = 0; k < RP3P_GD_SIZE; ++k) p->gd[k] = q->gd[RP3P_LANE(k, b)];
+    for (k = 0; k < 9; ++k) p->ain[RP3P_ALIGNMENT_IN_DUAL + k] = q->dual[RP3P_LANE(k, b)];
+    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
+        p->ain[RP3P_ALIGNMENT_IN_IMAGE + k] = p->cin[RP3P_MEAN_CENTRE_IN_IMAGE + k] =
+            p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
+    p->have_frame = 0;
+    for (i = 0; i < 3; ++i) { /* rp3p_side_data, w and lip2 from the lanes */
+        p->w[i] = q->w[RP3P_LANE(i, b)];
+        p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        for (c = 0; c < 2; ++c)
+            p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i + c] =
+                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * i + c] -
+                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * ((i + 1) % 3) + c];
+    }
+    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
+        p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + k] = p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
+    p->lip2 = q->lip2[b];
+    p->nroots = 0;
+    for (k = 0; k < 2; ++k)
+        if (q->pair[RP3P_LANE(k, b)])
+            for (i = 0; i < 2; ++i) p->roots[p->nroots++] = q->roots[RP3P_LANE(2 * k + i, b)];
+    rp3p_twins(p);
+    return 1;
+}
+
+/* rp3p_prepare for the first m problems of the arrays, in lanes; ready[b]: problem b has a
+ * solution to look for. */
+static void rp3p_prep_block(struct rp3p_problem *p, int *ready, const double (*image)[3][2],
+                            const double (*object)[3][3], const double *z, int m)
+{
+    struct rp3p_prep q;
+    int b;
+    /* (as rp3p_prep_normalise will: GCC cannot tell that its loop writes what kernels read) */
+    q.data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_z, 0)] = 1.0;
+    rp3p_prep_load(&q, image, object, z, m);
+    rp3p_prep_order(&q, m);
+    rp3p_prep_normalise(&q, m);
+    scale_system_lanes(q.data, q.gd, m);
+    rp3p_prep_side_data(&q, m);
+    eliminant_lanes(q.gd, q.e, m);
+    rp3p_prep_quartic(&q, m);
+    for (b = 0; b < m; ++b) ready[b] = rp3p_prep_store(&q, b, &p[b]);
+}
+
+/* The problems from .. to-1 of a prepared block, as many as fill the lanes, solved: returns
+ * the first one left. */
+static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to,
+                      double (*rotation)[4][3][3], double (*centre)[4][3], int *count)
+{
     struct rp3p_lanes s;
-    int first[RP3P_BLOCK + 1], alone[RP3P_BLOCK], b, m = 0, added;
-    for (b = 0; b < n && b < RP3P_BLOCK && m + 4 <= RP3P_LANES; ++b) {
+    int first[RP3P_BLOCK + 1], alone[RP3P_BLOCK], b, m = 0, added, end;
+    for (b = from; b < to && m + 4 <= RP3P_LANES; ++b) {
         first[b] = m;
         alone[b] = 0;
-        if (!rp3p_prepare(image[b], object[b], z[b], &p[b])) continue;
+        if (!ready[b]) continue;
         added = rp3p_lanes_add(&s, &p[b], m);
         alone[b] = added < 0;
         m = added < 0 ? m : added;
     }
-    first[b] = m;
+    first[end = b] = m;
     rp3p_lanes_start(&s, m);
     rp3p_lanes_polish(&s, m);
     rp3p_lanes_rotation(&s, m);
     rp3p_lanes_fit(&s, m);
-    for (n = b, b = 0; b < n; ++b) {
+    for (b = from; b < end; ++b) {
         int k = first[b] == first[b + 1] && !alone[b] ? 0 : -1; /* (no lanes: no solution) */
         if (!alone[b] && k < 0)
             k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], rotation[b], centre[b]);
@@ -1036,7 +1361,19 @@ static long rp3p_block(long n, const double (*image)[3][2], const double (*objec
         }
         count[b] = k;
     }
-    return n;
+    return end;
+}
+
+/* The first RP3P_BLOCK problems of the arrays (all of them if fewer): returns how many. */
+static long rp3p_block(long n, const double (*image)[3][2], const double (*object)[3][3],
+                       const double *z, double (*rotation)[4][3][3], double (*centre)[4][3],
+                       int *count)
+{
+    struct rp3p_problem p[RP3P_BLOCK];
+    int ready[RP3P_BLOCK], b, m = n < RP3P_BLOCK ? (int)n : RP3P_BLOCK;
+    rp3p_prep_block(p, ready, image, object, z, m);
+    for (b = 0; b < m;) b = rp3p_round(p, ready, b, m, rotation, centre, count);
+    return m;
 }
 
 int resection_p3p_batch(long n, const double (*image)[3][2], const double (*object)[3][3],

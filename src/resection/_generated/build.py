@@ -15,8 +15,8 @@ HEADER = "c/resection_p3p.h"
 REFINE_HEADER = "c/resection_collinearity.h"
 #: Flags the export must compile with cleanly (no warning; tested with -Werror too).
 STRICT_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic")
-#: Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); sqrt without errno (the solver reads none) is one instruction, which lets the batch's loops over lanes vectorise (the same IEEE square root); never -ffast-math (it breaks the isfinite checks) nor -march=native (wheels).
-EXTENSION_CFLAGS = ("-std=c99", "-O3", "-fno-math-errno")
+#: Flags of the CPython extension: ISO C99 (also keeps GCC from contracting a*b+c into FMAs, so results round like numpy) at -O3 (bit-identical to -O2, tested); sqrt without errno (the solver reads none) is one instruction, and without traps (the solver enables none) a select of a division or a product may be evaluated on both sides: both let the batch's loops over lanes vectorise, with the same IEEE results; never -ffast-math (it breaks the isfinite checks) nor -march=native (wheels).
+EXTENSION_CFLAGS = ("-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math")
 #: The same for MSVC (no -std=c99; its C mode accepts the export).
 MSVC_CFLAGS = ("/O2",)
 #: sqrt, cbrt, ...: libm where it is separate (not with MSVC).
