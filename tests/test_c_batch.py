@@ -23,46 +23,52 @@ pytestmark = pytest.mark.skipif(
     c_export.compiler() is None, reason="no C compiler (cc or $CC) on this machine"
 )
 
-#: Reads n and n records of 16 doubles (image, object, camera constant); writes the batch
-#: status, then for the batch and for resection_p3p per problem: counts, rotations, centres.
-#: Unwritten slots start as NaN in both, so only the solutions themselves are compared.
+#: Reads n and n records of 16 doubles (image, object, camera constant); writes, for
+#: resection_p3p_batch_scales, resection_p3p_batch and resection_p3p_scales per problem: the
+#: status, counts, rotations, centres and scale factors (none from resection_p3p_batch).
+#: Unwritten slots start as NaN in all, so only the solutions themselves are compared.
 PROGRAM = r"""
 #include "resection_p3p.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
-static int solve(long n, const double *buf, FILE *out, int batch)
+static int solve(long n, const double *buf, FILE *out, int mode)
 {
     double (*im)[3][2] = malloc(sizeof *im * (size_t)(n + 1));
     double (*ob)[3][3] = malloc(sizeof *ob * (size_t)(n + 1));
     double *z = malloc(sizeof *z * (size_t)(n + 1));
     double (*rot)[4][3][3] = malloc(sizeof *rot * (size_t)(n + 1));
     double (*cen)[4][3] = malloc(sizeof *cen * (size_t)(n + 1));
+    double (*lam)[4][3] = malloc(sizeof *lam * (size_t)(n + 1));
     int *cnt = malloc(sizeof *cnt * (size_t)(n + 1)), status = 0;
     long i;
     int k;
-    if (!im || !ob || !z || !rot || !cen || !cnt) return 1;
+    if (!im || !ob || !z || !rot || !cen || !lam || !cnt) return 1;
     for (i = 0; i < n; ++i) {
         for (k = 0; k < 6; ++k) im[i][k / 2][k % 2] = buf[16 * i + k];
         for (k = 0; k < 9; ++k) ob[i][k / 3][k % 3] = buf[16 * i + 6 + k];
         z[i] = buf[16 * i + 15];
         for (k = 0; k < 36; ++k) rot[i][k / 9][k / 3 % 3][k % 3] = NAN;
-        for (k = 0; k < 12; ++k) cen[i][k / 3][k % 3] = NAN;
+        for (k = 0; k < 12; ++k) cen[i][k / 3][k % 3] = lam[i][k / 3][k % 3] = NAN;
         cnt[i] = -7;
     }
-    if (batch)
+    if (mode == 2)
+        status = resection_p3p_batch_scales(n, (const double(*)[3][2])im,
+                                            (const double(*)[3][3])ob, z, rot, cen, lam, cnt);
+    else if (mode == 1)
         status = resection_p3p_batch(n, (const double(*)[3][2])im, (const double(*)[3][3])ob, z,
                                      rot, cen, cnt);
     else
         for (i = 0; i < n; ++i)
-            cnt[i] = resection_p3p((const double(*)[2])im[i], (const double(*)[3])ob[i], z[i],
-                                   rot[i], cen[i]);
+            cnt[i] = resection_p3p_scales((const double(*)[2])im[i], (const double(*)[3])ob[i],
+                                          z[i], rot[i], cen[i], lam[i]);
     fwrite(&status, sizeof status, 1, out);
     fwrite(cnt, sizeof *cnt, (size_t)n, out);
     fwrite(rot, sizeof *rot, (size_t)n, out);
     fwrite(cen, sizeof *cen, (size_t)n, out);
-    free(im), free(ob), free(z), free(rot), free(cen), free(cnt);
+    fwrite(lam, sizeof *lam, (size_t)n, out);
+    free(im), free(ob), free(z), free(rot), free(cen), free(lam), free(cnt);
     return 0;
 }
 
@@ -77,10 +83,12 @@ int main(int argc, char **argv)
     if (!buf || fread(buf, sizeof *buf, (size_t)(16 * n), f) != (size_t)(16 * n)) return 1;
     fclose(f);
     f = fopen(argv[2], "wb");
-    if (!f || solve(n, buf, f, 1) || solve(n, buf, f, 0)) return 1;
+    if (!f || solve(n, buf, f, 2) || solve(n, buf, f, 1) || solve(n, buf, f, 0)) return 1;
     /* n = 0 writes nothing and succeeds; n < 0 fails and writes nothing */
     bad |= resection_p3p_batch(0, NULL, NULL, NULL, NULL, NULL, none) != 0 || none[0] != 5;
     bad |= !(resection_p3p_batch(-1, NULL, NULL, NULL, NULL, NULL, none) < 0) || none[0] != 5;
+    bad |= !(resection_p3p_batch_scales(-1, NULL, NULL, NULL, NULL, NULL, NULL, none) < 0) ||
+           none[0] != 5;
     fwrite(&bad, sizeof bad, 1, f);
     fclose(f);
     free(buf);
@@ -113,23 +121,31 @@ def _run(exe: Path, image, objects, camera_constant) -> tuple[dict, dict]:
     src.write_bytes(bytes(ctypes.c_long(n)) + data.tobytes())
     subprocess.run([str(exe), str(src), str(dst)], check=True)
     raw, at, out = dst.read_bytes(), 0, []
-    for _ in range(2):
+    for _ in range(3):
         status = int(np.frombuffer(raw, np.intc, 1, at)[0])
         count = np.frombuffer(raw, np.intc, n, at + 4).copy()
         at += 4 + 4 * n
         rot = np.frombuffer(raw, np.float64, 36 * n, at).reshape(n, 4, 3, 3)
         cen = np.frombuffer(raw, np.float64, 12 * n, at + 288 * n).reshape(n, 4, 3)
-        at += 384 * n
-        out.append({"status": status, "count": count, "rotation": rot, "centre": cen})
+        lam = np.frombuffer(raw, np.float64, 12 * n, at + 384 * n).reshape(n, 4, 3)
+        at += 480 * n
+        out.append(
+            {"status": status, "count": count, "rotation": rot, "centre": cen, "scales": lam}
+        )
     assert np.frombuffer(raw, np.intc, 1, at)[0] == 0, "n = 0 or n < 0 mishandled"
-    return out[0], out[1]
+    with_scales, plain, single = out
+    _assert_same(plain, {**with_scales, "scales": None})  # scales asked for change nothing
+    assert np.isnan(plain["scales"]).all()  # and none written when not
+    return with_scales, single
 
 
 def _assert_same(batch: dict, single: dict) -> None:
     assert batch["status"] == 0
     assert np.array_equal(batch["count"], single["count"])
     slots = np.arange(4) < single["count"][:, None]
-    for key in ("rotation", "centre"):
+    for key in ("rotation", "centre", "scales"):
+        if single[key] is None:
+            continue
         # bit for bit (as bytes: NaN never appears in a solution, and -0.0 must match too)
         a, b = batch[key][slots], single[key][slots]
         assert a.tobytes() == b.tobytes(), key
@@ -157,6 +173,41 @@ def _hostile(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return image, objects, z
 
 
+def _look_at(centre: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """R (image -> object) of a camera at ``centre`` whose axis (-z) points at ``target``."""
+    f = (target - centre) / np.linalg.norm(target - centre)
+    x = np.cross(f, [0.3, 1.0, 0.2])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(-f, x), -f])
+
+
+def _near_double(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
+    """Problems with (nearly) double roots of the eliminant: object points on a circle, the
+    centre at distance delta (+-1e-12 .. 1e-2 of the radius, and 0) from the danger cylinder
+    through it; and the centre equidistant from two points (equal depths, where the
+    back-substitution is 0/0). Random circle, angles, height, scale and offset."""
+    image, objects, z = np.empty((n, 3, 2)), np.empty((n, 3, 3)), np.ones(n)
+    deltas = np.concatenate([[0.0], np.logspace(-12, -2, 21), -np.logspace(-12, -2, 21)])
+    for i in range(n):
+        t = rng.uniform(0, 2 * np.pi, 3)
+        circle = np.column_stack([np.cos(t), np.sin(t), np.zeros(3)])
+        a = rng.uniform(0, 2 * np.pi)
+        if i % 2:
+            centre = np.array([(1 + deltas[i % len(deltas)]) * np.cos(a), np.sin(a), 0.0])
+            centre[1] *= 1 + deltas[i % len(deltas)]
+        else:  # on the plane bisecting points 0 and 1
+            mid, u = (circle[0] + circle[1]) / 2, circle[1] - circle[0]
+            w = np.cross(u, [0.0, 0.0, 1.0])
+            centre = mid + rng.uniform(-2, 2) * w / np.linalg.norm(w)
+        centre[2] = rng.uniform(0.5, 4.0)
+        scale, offset = 10 ** rng.uniform(-2, 4), rng.uniform(-1e4, 1e4, 3)
+        r = _look_at(centre, circle.mean(axis=0))
+        u = (circle - centre) @ r
+        image[i] = -u[:, :2] / u[:, 2:]
+        objects[i] = circle * scale + offset
+    return image, objects, z
+
+
 @pytest.fixture(scope="module")
 def strict(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _build(tmp_path_factory.mktemp("batch"))
@@ -174,6 +225,15 @@ def test_batch_on_hostile_inputs(strict: Path) -> None:
     batch, single = _run(strict, *_hostile(np.random.default_rng(43)))
     _assert_same(batch, single)
     assert (single["count"] == 0).sum() > 200 and (single["count"] > 0).sum() > 30
+
+
+def test_batch_near_double_roots(strict: Path) -> None:
+    """Near-double roots (the quartic's near-real pairs, twin roots, the fallback factor of
+    equal depths) go through the lanes' preparation and, where a lane cannot finish, the
+    single solver: still the same bytes."""
+    batch, single = _run(strict, *_near_double(np.random.default_rng(47), 4_000))
+    _assert_same(batch, single)
+    assert (single["count"] >= 2).sum() > 1_000
 
 
 def test_batch_of_one_and_of_odd_sizes(strict: Path) -> None:

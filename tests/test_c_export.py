@@ -41,10 +41,15 @@ def test_header_declares_exactly_the_api() -> None:
         "int resection_p3p_scales(const double image[3][2], const double object[3][3], "
         "double camera_constant, double rotation[4][3][3], double centre[4][3], "
         "double scales[4][3]);",
-        # resection_p3p on n problems (the compiled backend's entry point)
+        # resection_p3p on n problems
         "int resection_p3p_batch(long n, const double (*image)[3][2], "
         "const double (*object)[3][3], const double *camera_constant, "
         "double (*rotation)[4][3][3], double (*centre)[4][3], int *count);",
+        # the same with the scale factors (the compiled backend's entry point)
+        "int resection_p3p_batch_scales(long n, const double (*image)[3][2], "
+        "const double (*object)[3][3], const double *camera_constant, "
+        "double (*rotation)[4][3][3], double (*centre)[4][3], double (*scales)[4][3], "
+        "int *count);",
     ]
     src = c_export.SOURCE.read_text()
     assert "malloc" not in src and "free(" not in src

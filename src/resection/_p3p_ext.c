@@ -91,7 +91,7 @@ PyDoc_STRVAR(solve_doc,
 "solve(image, objects, camera_constant, rotation_out, centre_out, count_out,\n"
 "      scales_out=None)\n"
 "--\n\n"
-"Run resection_p3p_batch (with scales_out: resection_p3p_scales) on N problems\n"
+"Run resection_p3p_batch_scales (scales only with scales_out) on N problems\n"
 "(GIL released).\n\n"
 "image (N,3,2) reduced image coordinates (principal point subtracted), objects (N,3,3),\n"
 "camera_constant (N,): C-contiguous float64 buffers. Writes rotation_out (N,4,3,3),\n"
@@ -131,19 +131,16 @@ static PyObject *solve(PyObject *self, PyObject *args)
         int *count = (int *)view[5].buf;
         double *scales = want == 7 ? (double *)view[6].buf : NULL;
         Py_BEGIN_ALLOW_THREADS
-        /* without scales: the batch entry point (the same solutions as resection_p3p) */
-        if (scales == NULL)
-            resection_p3p_batch((long)n, (const double(*)[3][2])image,
-                                (const double(*)[3][3])objects, z, (double(*)[4][3][3])rotation,
-                                (double(*)[4][3])centre, count);
+        /* the batch entry point: the same solutions as resection_p3p(_scales) per problem */
+        resection_p3p_batch_scales((long)n, (const double(*)[3][2])image,
+                                   (const double(*)[3][3])objects, z,
+                                   (double(*)[4][3][3])rotation, (double(*)[4][3])centre,
+                                   (double(*)[4][3])scales, count);
         for (i = 0; i < n; ++i) {
             double(*rot)[3][3] = (double(*)[3][3])(rotation + 36 * i);
             double(*cen)[3] = (double(*)[3])(centre + 12 * i);
             double(*lam)[3] = scales != NULL ? (double(*)[3])(scales + 12 * i) : NULL;
-            int m = lam == NULL ? count[i]
-                                : resection_p3p_scales((const double(*)[2])(image + 6 * i),
-                                                       (const double(*)[3])(objects + 9 * i),
-                                                       z[i], rot, cen, lam);
+            int m = count[i];
             if (m < 0 || m > 4) m = 0; /* (the API promises 0..4) */
             /* the solver writes only slots < m: the rest is zeroed, as in the numpy batch */
             memset(rot[m], 0, sizeof(double) * 9 * (size_t)(4 - m));

@@ -27,3 +27,10 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 int resection_p3p_batch(long n, const double (*image)[3][2], const double (*object)[3][3],
                         const double *camera_constant, double (*rotation)[4][3][3],
                         double (*centre)[4][3], int *count);
+
+/* resection_p3p_batch, and with scales != NULL also the scale factors of each solution in
+ * scales[i][k] (as resection_p3p_scales). */
+int resection_p3p_batch_scales(long n, const double (*image)[3][2],
+                               const double (*object)[3][3], const double *camera_constant,
+                               double (*rotation)[4][3][3], double (*centre)[4][3],
+                               double (*scales)[4][3], int *count);

@@ -2044,6 +2044,16 @@ static void rp3p_solve(struct rp3p_problem *p, struct rp3p_solutions *s,
     }
 }
 
+/* The scale factors of the solutions s of problem p, in the caller's order of the points:
+ * lambda for (x/z, y/z, -1) and a unit object scale -> input units. */
+static void rp3p_scales(const struct rp3p_problem *p, const struct rp3p_solutions *s,
+                        double scales[4][3])
+{
+    int i, j;
+    for (j = 0; j < s->count; ++j)
+        for (i = 0; i < 3; ++i) scales[j][p->perm[i]] = s->lam[j][i] * (p->scale * p->inv_z);
+}
+
 int resection_p3p(const double image[3][2], const double object[3][3], double camera_constant,
                   double rotation[4][3][3], double centre[4][3])
 {
@@ -2056,12 +2066,9 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 {
     struct rp3p_problem p;
     struct rp3p_solutions s = {0};
-    int i, j;
     if (!rp3p_prepare(image, object, camera_constant, &p)) return 0;
     rp3p_solve(&p, &s, rotation, centre);
-    if (scales != NULL) /* lambda for (x/z, y/z, -1) and a unit object scale -> input units */
-        for (j = 0; j < s.count; ++j)
-            for (i = 0; i < 3; ++i) scales[j][p.perm[i]] = s.lam[j][i] * (p.scale * p.inv_z);
+    if (scales != NULL) rp3p_scales(&p, &s, scales);
     return s.count;
 }
 
@@ -2222,12 +2229,12 @@ static void rp3p_lanes_fit(struct rp3p_lanes *s, int m)
     }
 }
 
-/* rp3p_collect of the lanes from .. to-1 of problem p, in order; -1 (nothing written) if
- * one of them is rare. */
+/* rp3p_collect of the lanes from .. to-1 of problem p, in order, into sol (empty); -1
+ * (nothing written) if one of them is rare. */
 static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_problem *p,
-                              int from, int to, double rotation[4][3][3], double centre[4][3])
+                              int from, int to, double rotation[4][3][3], double centre[4][3],
+                              struct rp3p_solutions *sol)
 {
-    struct rp3p_solutions sol = {0};
     int l, k;
     for (l = from; l < to; ++l)
         if (s->rare[l]) return -1;
@@ -2239,9 +2246,9 @@ static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_prob
             mean[k] = s->mean[RP3P_LANE(k, l)];
         }
         for (k = 0; k < 9; ++k) r[k] = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)];
-        rp3p_keep(p, lam, r, mean, s->inv2[l], s->fit[l], &sol, rotation, centre);
+        rp3p_keep(p, lam, r, mean, s->inv2[l], s->fit[l], sol, rotation, centre);
     }
-    return sol.count;
+    return sol->count;
 }
 
 /* Lanes of problem p from lane m on (its roots that rp3p_start would take); -1 for a
@@ -2567,10 +2574,18 @@ static void rp3p_prep_block(struct rp3p_problem *p, int *ready, const double (*i
     for (b = 0; b < m; ++b) ready[b] = rp3p_prep_store(&q, b, &p[b]);
 }
 
+/* The caller's outputs from the first problem of a block on (scales: NULL or lambda). */
+struct rp3p_out {
+    double (*rotation)[4][3][3];
+    double (*centre)[4][3];
+    double (*scales)[4][3];
+    int *count;
+};
+
 /* The problems from .. to-1 of a prepared block, as many as fill the lanes, solved: returns
  * the first one left. */
 static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to,
-                      double (*rotation)[4][3][3], double (*centre)[4][3], int *count)
+                      const struct rp3p_out *out)
 {
     struct rp3p_lanes s;
     int first[RP3P_BLOCK + 1], alone[RP3P_BLOCK], b, m = 0, added, end;
@@ -2588,28 +2603,29 @@ static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to
     rp3p_lanes_rotation(&s, m);
     rp3p_lanes_fit(&s, m);
     for (b = from; b < end; ++b) {
+        struct rp3p_solutions sol = {0};
         int k = first[b] == first[b + 1] && !alone[b] ? 0 : -1; /* (no lanes: no solution) */
         if (!alone[b] && k < 0)
-            k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], rotation[b], centre[b]);
+            k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], out->rotation[b],
+                                   out->centre[b], &sol);
         if (k < 0) { /* resection_p3p, from the problem prepared already */
-            struct rp3p_solutions sol = {0};
-            rp3p_solve(&p[b], &sol, rotation[b], centre[b]);
+            rp3p_solve(&p[b], &sol, out->rotation[b], out->centre[b]);
             k = sol.count;
         }
-        count[b] = k;
+        if (out->scales != NULL) rp3p_scales(&p[b], &sol, out->scales[b]);
+        out->count[b] = k;
     }
     return end;
 }
 
 /* The first RP3P_BLOCK problems of the arrays (all of them if fewer): returns how many. */
 static long rp3p_block(long n, const double (*image)[3][2], const double (*object)[3][3],
-                       const double *z, double (*rotation)[4][3][3], double (*centre)[4][3],
-                       int *count)
+                       const double *z, const struct rp3p_out *out)
 {
     struct rp3p_problem p[RP3P_BLOCK];
     int ready[RP3P_BLOCK], b, m = n < RP3P_BLOCK ? (int)n : RP3P_BLOCK;
     rp3p_prep_block(p, ready, image, object, z, m);
-    for (b = 0; b < m;) b = rp3p_round(p, ready, b, m, rotation, centre, count);
+    for (b = 0; b < m;) b = rp3p_round(p, ready, b, m, out);
     return m;
 }
 
@@ -2617,10 +2633,21 @@ int resection_p3p_batch(long n, const double (*image)[3][2], const double (*obje
                         const double *camera_constant, double (*rotation)[4][3][3],
                         double (*centre)[4][3], int *count)
 {
+    return resection_p3p_batch_scales(n, image, object, camera_constant, rotation, centre,
+                                      NULL, count);
+}
+
+int resection_p3p_batch_scales(long n, const double (*image)[3][2],
+                               const double (*object)[3][3], const double *camera_constant,
+                               double (*rotation)[4][3][3], double (*centre)[4][3],
+                               double (*scales)[4][3], int *count)
+{
     long i = 0;
     if (n < 0) return -1;
-    while (i < n)
-        i += rp3p_block(n - i, image + i, object + i, camera_constant + i, rotation + i,
-                        centre + i, count + i);
+    while (i < n) {
+        const struct rp3p_out out = {rotation + i, centre + i, scales ? scales + i : NULL,
+                                     count + i};
+        i += rp3p_block(n - i, image + i, object + i, camera_constant + i, &out);
+    }
     return 0;
 }
