@@ -2074,13 +2074,15 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 
 
 /* ---- resection_p3p_batch: the common path of a block of problems in lanes ----
- * One lane per root of the eliminant: the start, one Newton step, the aligned rotation and
- * what rp3p_collect needs, by the generated *_lanes kernels and straight-line loops over the
- * lanes; a lane that needs more (the fallback factor, further Newton steps, the triad) hands
- * its problem to the single solver (rp3p_solve), as does a near-double root. The lanes repeat the scalar
- * stages operation for operation, so the solutions are the same bit for bit. */
+ * A block of problems is prepared side by side, one lane per problem (rp3p_prep_block); then
+ * its roots are solved side by side, one lane per root of the eliminant, in as many rounds as
+ * they need (rp3p_round): the start, one Newton step, the aligned rotation and what
+ * rp3p_collect needs, by the generated *_lanes kernels and straight-line loops over the
+ * lanes. A lane that needs more (the fallback factor, further Newton steps, the triad) hands
+ * its problem to the single solver (rp3p_solve), as does a near-double root. The lanes repeat
+ * the scalar stages operation for operation, so the solutions are the same bit for bit. */
 
-#define RP3P_BLOCK (RP3P_LANES / 2) /* problems per block at most (most have 1-2 roots) */
+#define RP3P_BLOCK (RP3P_LANES / 2) /* problems per block (most have 1-2 roots in lanes) */
 #define RP3P_LANE(k, l) ((k) * RP3P_LANES + (l)) /* value k of lane l */
 #define RP3P_FIN(x) (fabs(x) <= DBL_MAX)         /* isfinite as a compare (vectorises) */
 
