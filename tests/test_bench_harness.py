@@ -48,6 +48,27 @@ def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path, batch: bool) -
         np.testing.assert_array_equal(sol.centre[i, :k], cen)
 
 
+@pytest.mark.parametrize("suffix", sorted(bench.runner.VECTOR_FLAGS))
+def test_vector_builds_round_as_the_portable_one(suffix: str) -> None:
+    """The rows built with wider vectors (AVX2 with FMA, -march=native) give the portable
+    build's solutions bit for bit: ISO C contracts no a*b + c, and the lanes only change
+    how many problems one instruction serves."""
+    prob = bench.PROTOCOLS["aerial"](2_000, np.random.default_rng(12))
+    flags = bench.runner.VECTOR_FLAGS[suffix]
+    for batch in (False, True):
+        base = native.c_loop(prob.image, prob.objects, prob.camera_constant, 1, batch=batch)
+        try:
+            wide = native.c_loop(
+                prob.image, prob.objects, prob.camera_constant, 1, batch=batch, extra_flags=flags
+            )
+        except native.SolverUnavailable as e:
+            pytest.skip(f"{flags} not available here: {e}")
+        assert np.array_equal(base[0], wide[0])
+        slots = np.arange(4) < base[0][:, None]
+        for a, b in zip(base[1:3], wide[1:3], strict=True):
+            assert a[slots].tobytes() == b[slots].tobytes()
+
+
 def test_harnesses_are_package_data() -> None:
     patterns = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"][
         "setuptools"

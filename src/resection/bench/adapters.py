@@ -132,11 +132,14 @@ def solve_opencv(prob: Problems) -> tuple[Solutions, float]:
     return _from_camera(len(prob), per, _rodrigues, 3), dt
 
 
-def solve_c(prob: Problems, reps: int = 3, *, batch: bool = False) -> tuple[Solutions, float]:
+def solve_c(
+    prob: Problems, reps: int = 3, *, batch: bool = False, extra_flags: tuple[str, ...] = ()
+) -> tuple[Solutions, float]:
     """The generated C export timed by a C loop (best of ``reps`` passes; flags
-    :data:`resection.bench.native.BUILD_FLAGS`); ``batch``: its batch entry point instead."""
+    :data:`resection.bench.native.BUILD_FLAGS` and ``extra_flags``); ``batch``: its batch
+    entry point instead."""
     count, rot, cen, best = c_loop(
-        prob.image, prob.objects, prob.camera_constant, reps, batch=batch
+        prob.image, prob.objects, prob.camera_constant, reps, batch=batch, extra_flags=extra_flags
     )
     valid = np.arange(4)[None, :] < count[:, None]
     rot = np.where(valid[..., None, None], rot, 0.0)

@@ -63,11 +63,19 @@ def compiler_version(path: str | None) -> str | None:
 
 
 def c_loop(
-    image: Array, objects: Array, camera_constant: Array, reps: int = 3, *, batch: bool = False
+    image: Array,
+    objects: Array,
+    camera_constant: Array,
+    reps: int = 3,
+    *,
+    batch: bool = False,
+    extra_flags: tuple[str, ...] = (),
 ) -> tuple[NDArray[np.int32], Array, Array, float]:
     """``resection_p3p`` on N problems in a C loop (``batch``: one ``resection_p3p_batch``
-    call): (count (N,), rotation (N, 4, 3, 3), centre (N, 4, 3), best time of ``reps``
-    passes in seconds)."""
+    call), compiled with :data:`BUILD_FLAGS` and ``extra_flags`` (e.g. ``-mavx2 -mfma``):
+    (count (N,), rotation (N, 4, 3, 3), centre (N, 4, 3), best time of ``reps`` passes in
+    seconds). :class:`SolverUnavailable` where the flags do not compile or the program they
+    give does not run on this CPU."""
     cc = c_export.compiler()
     if cc is None:
         raise SolverUnavailable("no C compiler (set CC or install cc)")
@@ -76,7 +84,8 @@ def c_loop(
         d = Path(tmp)
         (d / "p3p_loop.c").write_text(harness_source("p3p_loop.c"), encoding="utf-8")
         exe = d / "p3p_loop"
-        cmd = [cc, *BUILD_FLAGS["c"], f"-I{c_export.SOURCE_DIR}", str(d / "p3p_loop.c")]
+        cmd = [cc, *BUILD_FLAGS["c"], *extra_flags, f"-I{c_export.SOURCE_DIR}"]
+        cmd.append(str(d / "p3p_loop.c"))
         res = subprocess.run(
             [*cmd, str(c_export.SOURCE), "-o", str(exe), "-lm"],
             capture_output=True,
@@ -92,7 +101,9 @@ def c_loop(
             f.write(ctypes.c_long(n))
             f.write(np.ascontiguousarray(data, dtype=np.float64).tobytes())
         args = [str(exe), str(d / "in.bin"), str(d / "out.bin"), str(reps)]
-        subprocess.run([*args, "batch"] if batch else args, check=True)
+        res = subprocess.run([*args, "batch"] if batch else args, check=False)
+        if res.returncode != 0:  # e.g. SIGILL: the CPU lacks an instruction set of the flags
+            raise SolverUnavailable(f"the C harness built with {extra_flags} failed to run")
         raw = (d / "out.bin").read_bytes()
     best = float(np.frombuffer(raw[:8], dtype=np.float64)[0])
     count = np.frombuffer(raw[8 : 8 + 4 * n], dtype=np.int32).copy()

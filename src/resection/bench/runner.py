@@ -19,6 +19,13 @@ C_EXPORT = "C export (C loop)"
 #: the solvers called once per problem, timed on the first ``single`` problems only
 SINGLE = ("resection.p3p (compiled)", "resection.p3p (numpy)")
 
+#: the C export's loops also built for wider vectors than the portable baseline (on top of
+#: the build flags): row name suffix -> extra compiler flags
+VECTOR_FLAGS: dict[str, tuple[str, ...]] = {
+    "+ -mavx2 -mfma": ("-mavx2", "-mfma"),
+    "+ -march=native": ("-march=native",),
+}
+
 SOLVERS: dict[str, Adapter] = {
     SINGLE[0]: adapters.solve_resection,
     SINGLE[1]: functools.partial(adapters.solve_resection, backend="numpy"),
@@ -26,6 +33,13 @@ SOLVERS: dict[str, Adapter] = {
     "resection.p3p_batch (numpy)": functools.partial(adapters.solve_batch, backend="numpy"),
     C_EXPORT: adapters.solve_c,
     "C export batch (C loop)": functools.partial(adapters.solve_c, batch=True),
+    **{
+        f"C export{kind} (C loop {suffix})": functools.partial(
+            adapters.solve_c, batch=bool(kind), extra_flags=flags
+        )
+        for suffix, flags in VECTOR_FLAGS.items()
+        for kind in ("", " batch")
+    },
     POSELIB_CPP: adapters.solve_poselib_cpp,
     POSELIB_LOOP: adapters.solve_poselib,
     "cv2.solveP3P (Python loop)": adapters.solve_opencv,
