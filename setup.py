@@ -50,7 +50,8 @@ setup(
     ext_modules=[
         Extension(
             "resection._p3p_c",
-            sources=["src/resection/_p3p_ext.c", GENERATED],
+            # (_p3p_avx2.c: the generated source again, for AVX2 + FMA where GCC builds it)
+            sources=["src/resection/_p3p_ext.c", GENERATED, "src/resection/_p3p_avx2.c"],
             include_dirs=[f"{PACKAGE}/{BUILD['C_DIR']}"],
             # unquoted: 64 hex digits are one preprocessing token, stringified in C
             # (no shell/command-line quoting of '"' on any platform)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import array
 import hashlib
 import importlib
+import subprocess
 import sys
 import threading
 import time
@@ -195,11 +196,12 @@ def test_bad_values_give_no_solution_never_nan() -> None:
 
 @needs_backend
 @pytest.mark.parametrize(("protocol", "seed"), [(poselib_protocol, 38), (aerial_protocol, 39)])
-def test_batch_entry_point_gives_the_per_problem_results(protocol, seed) -> None:
-    # without scales the extension calls resection_p3p_batch, with them resection_p3p_scales
-    # per problem (what it called for both before): the same results bit for bit, also where
-    # values are bad (a batch mixes lanes that fail, finish or go to the single solver)
-    prob = protocol(30_000, np.random.default_rng(seed))
+def test_batch_gives_the_portable_per_problem_results(ctypes_solve, protocol, seed) -> None:
+    # the extension runs resection_p3p_batch_scales, in its AVX2 + FMA build where the CPU
+    # has both (VECTOR_BUILD); the portable C export's resection_p3p, per problem through
+    # ctypes, gives the same results bit for bit, also where values are bad (a batch mixes
+    # lanes that fail, finish or go to the single solver); asking for scales changes nothing
+    prob = protocol(10_000, np.random.default_rng(seed))
     image, objects, z = prob.image.copy(), prob.objects.copy(), prob.camera_constant.copy()
     k = np.arange(len(z))
     image[k % 7 == 1, 0, 1] = np.nan
@@ -207,10 +209,32 @@ def test_batch_entry_point_gives_the_per_problem_results(protocol, seed) -> None
     objects[k % 17 == 3] *= 1e300
     z[k % 19 == 4] = -1.0
     batch = compiled.solve_batch(image, objects, z)
-    single = compiled.solve_batch(image, objects, z, scales=True)[:3]
-    for a, b in zip(batch, single, strict=True):
+    with_scales = compiled.solve_batch(image, objects, z, scales=True)[:3]
+    for a, b in zip(batch, with_scales, strict=True):
         assert a.tobytes() == b.tobytes()
-    assert batch[2].sum() > len(z)
+    rot, cen, valid = batch
+    assert valid.sum() > len(z)
+    for i in range(len(z)):
+        r, c = ctypes_solve(image[i], objects[i], z[i])
+        n = len(r)
+        assert valid[i].sum() == n and valid[i, :n].all()
+        assert rot[i, :n].tobytes() == r.tobytes() and cen[i, :n].tobytes() == c.tobytes()
+
+
+@needs_backend
+def test_vector_build_is_the_widest_this_cpu_runs() -> None:
+    # where GCC builds the extension on an x86-64 CPU with AVX2 and FMA the batch runs the AVX2
+    # build (so the bit-for-bit tests above exercise it); elsewhere the portable one
+    module = importlib.import_module("resection._p3p_c")
+    assert module.VECTOR_BUILD in ("avx2+fma", "portable")
+    cpu = Path("/proc/cpuinfo")
+    flags = cpu.read_text().split() if cpu.exists() else []
+    macros = subprocess.run(
+        [c_export.compiler(), "-dM", "-E", "-"], input="", capture_output=True, text=True
+    ).stdout
+    gcc = "#define __GNUC__" in macros and "__clang__" not in macros
+    if "avx2" in flags and "fma" in flags and gcc and "__x86_64__" in macros:
+        assert module.VECTOR_BUILD == "avx2+fma"
 
 
 @needs_backend

@@ -17,6 +17,33 @@
 #ifndef RESECTION_P3P_SOURCE_DIGEST
 #error "setup.py passes -DRESECTION_P3P_SOURCE_DIGEST=<sha256 hex of resection_p3p.c>"
 #endif
+/* The batch entry point used: the AVX2 + FMA build of _p3p_avx2.c where GCC compiled it and
+ * the CPU runs it (the same results bit for bit), else the portable one; chosen once, at
+ * import (PyInit__p3p_c), and only read afterwards. */
+typedef int (*rp3p_batch_fn)(long, const double (*)[3][2], const double (*)[3][3],
+                             const double *, double (*)[4][3][3], double (*)[4][3],
+                             double (*)[4][3], int *);
+static rp3p_batch_fn batch_scales = resection_p3p_batch_scales;
+static const char *vector_build = "portable";
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+int resection_p3p_batch_scales_avx2(long n, const double (*image)[3][2],
+                                    const double (*object)[3][3], const double *camera_constant,
+                                    double (*rotation)[4][3][3], double (*centre)[4][3],
+                                    double (*scales)[4][3], int *count);
+
+static void choose_batch(void)
+{
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+        batch_scales = resection_p3p_batch_scales_avx2;
+        vector_build = "avx2+fma";
+    }
+}
+#else
+static void choose_batch(void) {}
+#endif
+
 /* The digest is passed unquoted (64 hex digits: a single pp-number or identifier token). */
 #define RP3P_STRING(x) #x
 #define RP3P_EXPAND_STRING(x) RP3P_STRING(x)
@@ -132,10 +159,9 @@ static PyObject *solve(PyObject *self, PyObject *args)
         double *scales = want == 7 ? (double *)view[6].buf : NULL;
         Py_BEGIN_ALLOW_THREADS
         /* the batch entry point: the same solutions as resection_p3p(_scales) per problem */
-        resection_p3p_batch_scales((long)n, (const double(*)[3][2])image,
-                                   (const double(*)[3][3])objects, z,
-                                   (double(*)[4][3][3])rotation, (double(*)[4][3])centre,
-                                   (double(*)[4][3])scales, count);
+        batch_scales((long)n, (const double(*)[3][2])image, (const double(*)[3][3])objects, z,
+                     (double(*)[4][3][3])rotation, (double(*)[4][3])centre,
+                     (double(*)[4][3])scales, count);
         for (i = 0; i < n; ++i) {
             double(*rot)[3][3] = (double(*)[3][3])(rotation + 36 * i);
             double(*cen)[3] = (double(*)[3])(centre + 12 * i);
@@ -176,6 +202,12 @@ PyMODINIT_FUNC PyInit__p3p_c(void)
 {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
+    choose_batch();
+    /* which build of the solver the batch runs: "avx2+fma" or "portable" */
+    if (PyModule_AddStringConstant(m, "VECTOR_BUILD", vector_build) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     /* SHA-256 (hex) of the generated resection_p3p.c this module was compiled from */
     if (PyModule_AddStringConstant(m, "SOURCE_DIGEST",
                                    RP3P_EXPAND_STRING(RESECTION_P3P_SOURCE_DIGEST)) < 0) {
