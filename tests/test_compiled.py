@@ -390,15 +390,16 @@ def test_concurrent_calls_give_the_sequential_results() -> None:
 @pytest.fixture
 def fresh_loader(monkeypatch: pytest.MonkeyPatch):
     """The loader's cached state discarded for the test, restored afterwards."""
-    monkeypatch.setattr(compiled, "_loaded", None)
+    monkeypatch.setattr(compiled.EXTENSION, "_verdict", None)
     return monkeypatch
 
 
 @needs_backend
 def test_stale_build_is_refused_with_one_warning(fresh_loader) -> None:
-    fresh_loader.setattr(compiled, "source_digest", lambda: "0" * 64)
-    with pytest.warns(RuntimeWarning, match=r"stale build.*re-run `pip install -e \.`"):
+    fresh_loader.setattr(compiled.EXTENSION, "digest", lambda: "0" * 64)
+    with pytest.warns(RuntimeWarning, match=r"stale build.*re-run `pip install -e \.`") as seen:
         assert not compiled.available()
+    assert seen[0].filename == __file__  # the warning names the caller
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # once: no second warning
         assert not compiled.available()
@@ -410,7 +411,7 @@ def test_stale_build_is_refused_with_one_warning(fresh_loader) -> None:
 
 
 def test_missing_source_is_refused(fresh_loader) -> None:
-    fresh_loader.setattr(compiled, "SOURCE", Path("/nonexistent/resection_p3p.c"))
+    fresh_loader.setattr(compiled.EXTENSION, "source", Path("/nonexistent/resection_p3p.c"))
     if importlib.util.find_spec("resection._p3p_c") is None:
         pytest.skip("extension not built (no C compiler): nothing to verify")
     with pytest.warns(RuntimeWarning, match="cannot verify"):

@@ -48,7 +48,7 @@ def _problem(n: int, noise: float, offset, seed: int):
 @pytest.fixture
 def fresh_loader(monkeypatch: pytest.MonkeyPatch):
     """The loader's cached state discarded for the test, restored afterwards."""
-    monkeypatch.setattr(compiled_refine, "_loaded", None)
+    monkeypatch.setattr(compiled_refine.EXTENSION, "_verdict", None)
     return monkeypatch
 
 
@@ -131,7 +131,7 @@ def _reduced(view):
 def test_stale_build_is_refused_with_one_warning(fresh_loader, tmp_path) -> None:
     other = tmp_path / "resection_collinearity.h"
     other.write_text("/* another header */\n")
-    fresh_loader.setattr(compiled_refine, "SOURCE", other)
+    fresh_loader.setattr(compiled_refine.EXTENSION, "source", other)
     with pytest.warns(RuntimeWarning, match=r"stale build.*re-run `pip install -e \.`"):
         assert not compiled_refine.available()
     with warnings.catch_warnings():

@@ -6,7 +6,8 @@ the install succeeds and only the numpy path exists) from the generated
 the generated source it was compiled from; a build whose digest differs from the source
 installed next to this module (a stale build after ``python -m derivations`` regenerated the
 solver) is refused with a ``RuntimeWarning``: :func:`available` is then ``False`` and
-:func:`reason` says to re-run ``pip install -e .``.
+:func:`reason` says to re-run ``pip install -e .`` (the guard is
+:class:`resection._extension.BuiltExtension`, shared with :mod:`resection.compiled_refine`).
 
 :func:`solve_batch` returns the conventions of :class:`resection.P3PBatch`: per problem up
 to four solutions, valid ones first by increasing λ1, zeros in the slots that are not valid.
@@ -14,17 +15,14 @@ to four solutions, valid ones first by increasing λ1, zeros in the slots that a
 
 from __future__ import annotations
 
-import hashlib
-import importlib
 import itertools
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from resection import _extension
 from resection._generated import build as _build
 from resection._validation import positive_int, real_array
 
@@ -34,61 +32,22 @@ Array = NDArray[np.float64]
 SOURCE = Path(__file__).resolve().parent / "_generated" / _build.SOURCE
 
 _SLOTS = np.arange(4)
-_loaded: tuple[ModuleType | None, str] | None = None
+EXTENSION = _extension.BuiltExtension("resection._p3p_c", SOURCE, "compiled P3P backend")
 
 
 def source_digest() -> str | None:
     """SHA-256 (hex) of :data:`SOURCE`, or ``None`` if the file is missing."""
-    try:
-        return hashlib.sha256(SOURCE.read_bytes()).hexdigest()
-    except OSError:
-        return None
-
-
-def _load() -> tuple[ModuleType | None, str]:
-    """(extension, "") if it is built from the current source, else (None, why not)."""
-    try:
-        _p3p_c = importlib.import_module("resection._p3p_c")
-    except ImportError as exc:
-        return None, (
-            f"the compiled extension resection._p3p_c is not built ({exc}); install with a C "
-            "compiler present (`pip install -e .`) to build it"
-        )
-    built = getattr(_p3p_c, "SOURCE_DIGEST", None)
-    expected = source_digest()
-    if expected is None:
-        return None, f"cannot verify resection._p3p_c: {SOURCE} is missing"
-    if built != expected:
-        return None, (
-            f"stale build: resection._p3p_c was compiled from resection_p3p.c with SHA-256 "
-            f"{built}, but the source now has {expected} (regenerated since); "
-            "re-run `pip install -e .` to rebuild it"
-        )
-    return _p3p_c, ""
-
-
-def _state() -> tuple[ModuleType | None, str]:
-    """The cached result of :func:`_load`; warns once where a built extension is refused."""
-    global _loaded
-    if _loaded is None:
-        _loaded = _load()
-        if _loaded[0] is None and not _loaded[1].startswith("the compiled extension"):
-            warnings.warn(
-                f"resection: compiled P3P backend disabled, {_loaded[1]}",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-    return _loaded
+    return EXTENSION.digest()
 
 
 def available() -> bool:
     """Whether the compiled backend can be used (built, and from the current source)."""
-    return _state()[0] is not None
+    return EXTENSION.state()[0] is not None
 
 
 def reason() -> str:
     """Why the compiled backend is not available ("" when it is)."""
-    return _state()[1]
+    return EXTENSION.state()[1]
 
 
 def _float64(value: ArrayLike, name: str) -> Array:
@@ -121,7 +80,7 @@ def solve_batch(
     problems into that many contiguous parts solved at once (the C loop releases the GIL);
     the results are the same bit for bit.
     """
-    module, why = _state()
+    module, why = EXTENSION.state()
     if module is None:
         raise RuntimeError(f"compiled backend not available: {why}")
     threads = positive_int(threads, "threads")

@@ -15,15 +15,12 @@ over- or underflow or are singular: the SVD route).
 
 from __future__ import annotations
 
-import hashlib
-import importlib
-import warnings
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
 
+from resection import _extension
 from resection._generated import build as _build
 
 Array = NDArray[np.float64]
@@ -31,53 +28,17 @@ Array = NDArray[np.float64]
 #: The generated header shipped as package data, which the extension must be built from.
 SOURCE = Path(__file__).resolve().parent / "_generated" / _build.REFINE_HEADER
 
-_loaded: tuple[ModuleType | None, str] | None = None
-
-
-def _load() -> tuple[ModuleType | None, str]:
-    """(extension, "") if it is built from the current header, else (None, why not)."""
-    try:
-        module = importlib.import_module("resection._refine_c")
-    except ImportError as exc:
-        return None, (
-            f"the compiled extension resection._refine_c is not built ({exc}); install with a "
-            "C compiler present (`pip install -e .`) to build it"
-        )
-    try:
-        expected = hashlib.sha256(SOURCE.read_bytes()).hexdigest()
-    except OSError:
-        return None, f"cannot verify resection._refine_c: {SOURCE} is missing"
-    built = getattr(module, "SOURCE_DIGEST", None)
-    if built != expected:
-        return None, (
-            f"stale build: resection._refine_c was compiled from a header with SHA-256 {built}"
-            f", but {SOURCE.name} now has {expected}; re-run `pip install -e .` to rebuild it"
-        )
-    return module, ""
-
-
-def _state() -> tuple[ModuleType | None, str]:
-    """The cached result of :func:`_load`; warns once where a built extension is refused."""
-    global _loaded
-    if _loaded is None:
-        _loaded = _load()
-        if _loaded[0] is None and not _loaded[1].startswith("the compiled extension"):
-            warnings.warn(
-                f"resection: compiled refinement disabled, {_loaded[1]}",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-    return _loaded
+EXTENSION = _extension.BuiltExtension("resection._refine_c", SOURCE, "compiled refinement")
 
 
 def available() -> bool:
     """Whether the compiled refinement can be used (built, and from the current header)."""
-    return _state()[0] is not None
+    return EXTENSION.state()[0] is not None
 
 
 def reason() -> str:
     """Why the compiled refinement is not available ("" when it is)."""
-    return _state()[1]
+    return EXTENSION.state()[1]
 
 
 def _c_array(a: Array) -> Array:
@@ -98,7 +59,7 @@ def refine(
     """Gauss–Newton from (R, X0) by the rule of :func:`resection.resect.refine`: (R, X0,
     iterations, converged), or ``None`` where the numpy refinement must run instead.
     ``tolerances`` = (angle, centre); the module must be :func:`available`."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     image, objects = _c_array(image), _c_array(objects)
     n = image.shape[0]
     r, c = np.array(rotation, dtype=np.float64), np.array(centre, dtype=np.float64)
@@ -120,7 +81,7 @@ def statistics(
     :func:`resection.classical.image_residuals` and :func:`resection.classical.design_matrix`
     give them; ``None`` where N is not finite or has a diagonal entry ≤ 1e-280 (the numpy
     route, pre-scaled against over- and underflow, must be taken)."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     image, objects = _c_array(image), _c_array(objects)
     n = image.shape[0]
     trig = np.concatenate([np.cos(opk), np.sin(opk)])
@@ -140,7 +101,7 @@ def mean_squared_errors(
 ) -> Array:
     """Mean squared reprojection error (m,) over all points of each pose (m, 3, 3), (m, 3);
     inf where a point is behind the camera (the mean over ``resect._squared_errors``)."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     rots, cens = _c_array(rotations), _c_array(centres)
     out = np.empty(rots.shape[0])
     module.scores(
@@ -153,7 +114,7 @@ def mean_squared_errors(
 def spread_bounds(unit: Array, objects: Array, pick: NDArray[np.int64]) -> tuple[Array, Array]:
     """The law-of-sines bounds of the spread rule (``_validation._sine_bounds``): dist (N, n)
     and dmax (N,) from unit rays (N, n, 3), objects (N, n, 3) and the picked indices."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     unit, objects = _c_array(unit), _c_array(objects)
     pick = np.ascontiguousarray(pick, dtype=np.int64)
     nprob, n = objects.shape[:2]
@@ -167,7 +128,7 @@ def triple_scores(
 ) -> Array:
     """``resect.triple_scores`` in C (the same operations): image-triangle areas (m,), −1
     where the triangle of the unit-scaled object points ``unit`` has area ≤ ``threshold``."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     triples = np.ascontiguousarray(triples, dtype=np.int64)
     out = np.empty(triples.shape[0])
     module.triples(
@@ -180,7 +141,7 @@ def triple_scores(
 def spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, Array, Array]:
     """``_validation._spread_terms`` of one problem (image (1, n, 2), objects (1, n, 3), z
     (1,)) in C, the same operations: (|v_i| / z (1, n), dist (1, n), dmax (1,), max |t| (1,))."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     n = image.shape[1]
     ray_len, dist, scratch = np.empty((1, n)), np.empty((1, n)), np.empty(5 * n)
     dmax, tangent = module.spread_terms(
@@ -192,7 +153,7 @@ def spread_terms(image: Array, objects: Array, z: Array) -> tuple[Array, Array, 
 def degenerate(image: Array, objects: Array, z: Array, parallel: float) -> NDArray[np.bool_]:
     """``solver.degenerate`` in C (the same tests in the same operations): (N,) the P3P
     problems (image (N, 3, 2), objects (N, 3, 3), z (N,)) that ``p3p`` refuses."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     out = np.empty(image.shape[0])
     module.degenerate(
         _c_array(image), _c_array(objects), _c_array(z), float(parallel), out, image.shape[0]
@@ -209,6 +170,6 @@ def cofactor(normal: Array, pivot: float = PIVOT) -> Array | None:
     """N⁻¹ (6, 6) of a symmetric normal matrix by Cholesky on N equilibrated by √diag(N) (as
     :func:`resection.classical.precision`), or ``None`` where numpy's ``pinv`` must be used:
     N not finite, a diagonal entry ≤ 1e-280, or a pivot ≤ ``pivot``."""
-    module = _state()[0]
+    module = EXTENSION.state()[0]
     out = np.empty((6, 6))
     return out if module.cofactor(_c_array(normal), float(pivot), out) else None
