@@ -618,10 +618,11 @@ static int rp3p_rotation(struct rp3p_problem *p, const double lam[3], double r[9
 }
 
 /* The solutions so far, normalised (lambda for unit object scale), by increasing lambda of
- * the caller's point 1; fit: the residual of eq. 12. */
+ * the caller's point 1; fit: the residual of eq. 12; tag: whose pose it is (the candidate of
+ * rp3p_solve, the lane of the batch), written out once the set is final (rp3p_put). */
 struct rp3p_solutions {
     double lam[4][3], size2[4], fit[4], inv2[4];
-    int count;
+    int tag[4], count;
 };
 
 /* |J^-1|_F^2 of a row-major 3x3 J (straight-line: also the lanes of the batch use it). */
@@ -662,31 +663,24 @@ static int rp3p_same_root(double gap2, double inv2, double lip2)
            gap2 <= RP3P_RESOLUTION * RP3P_RESOLUTION * DBL_EPSILON * DBL_EPSILON * inv2;
 }
 
-/* Removes solution pos of s (the later ones move up). */
-static void rp3p_drop(struct rp3p_solutions *s, int pos, double rotation[4][3][3],
-                      double centre[4][3])
+/* Solution from of s into slot to. */
+static void rp3p_move(struct rp3p_solutions *s, int from, int to)
 {
-    int i, c;
-    for (--s->count; pos < s->count; ++pos) {
-        s->size2[pos] = s->size2[pos + 1];
-        s->fit[pos] = s->fit[pos + 1];
-        s->inv2[pos] = s->inv2[pos + 1];
-        for (i = 0; i < 3; ++i) {
-            s->lam[pos][i] = s->lam[pos + 1][i];
-            centre[pos][i] = centre[pos + 1][i];
-            for (c = 0; c < 3; ++c) rotation[pos][i][c] = rotation[pos + 1][i][c];
-        }
-    }
+    int i;
+    s->size2[to] = s->size2[from];
+    s->fit[to] = s->fit[from];
+    s->inv2[to] = s->inv2[from];
+    s->tag[to] = s->tag[from];
+    for (i = 0; i < 3; ++i) s->lam[to][i] = s->lam[from][i];
 }
 
-/* rp3p_collect, given the residual fit and inv2 = |J(lam)^-1|_F^2 at lam. */
-static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], const double r[9],
-                      const double mean[3], double inv2, double fit, struct rp3p_solutions *s,
-                      double rotation[4][3][3], double centre[4][3])
+/* rp3p_collect, given the residual fit and inv2 = |J(lam)^-1|_F^2 at lam; tag: its pose. */
+static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], double inv2, double fit,
+                      int tag, struct rp3p_solutions *s)
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
     const int key = p->first;
-    int i, c, pos;
+    int i, pos, at;
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
         const double g2 = s->lam[pos][2] - lam[2], gap2 = g0 * g0 + g1 * g1 + g2 * g2;
@@ -694,45 +688,44 @@ static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], const d
                         (size2 + s->size2[pos]) ||
             rp3p_same_root(gap2, s->inv2[pos], p->lip2) || rp3p_same_root(gap2, inv2, p->lip2)) {
             if (!(fit < s->fit[pos])) return;
-            rp3p_drop(s, pos--, rotation, centre);
+            for (--s->count, at = pos--; at < s->count; ++at) rp3p_move(s, at + 1, at);
         }
     }
     if (s->count == 4) return;
-    for (pos = s->count; pos > 0 && s->lam[pos - 1][key] > lam[key]; --pos) {
-        s->size2[pos] = s->size2[pos - 1];
-        s->fit[pos] = s->fit[pos - 1];
-        s->inv2[pos] = s->inv2[pos - 1];
-        for (i = 0; i < 3; ++i) {
-            s->lam[pos][i] = s->lam[pos - 1][i];
-            centre[pos][i] = centre[pos - 1][i];
-            for (c = 0; c < 3; ++c) rotation[pos][i][c] = rotation[pos - 1][i][c];
-        }
-    }
+    for (pos = s->count; pos > 0 && s->lam[pos - 1][key] > lam[key]; --pos)
+        rp3p_move(s, pos - 1, pos);
     s->size2[pos] = size2;
     s->fit[pos] = fit;
     s->inv2[pos] = inv2;
-    for (i = 0; i < 3; ++i) {
-        s->lam[pos][i] = lam[i];
-        centre[pos][i] = p->centroid[i] + p->scale * mean[i];
-        for (c = 0; c < 3; ++c) rotation[pos][i][c] = r[3 * i + c];
-    }
+    s->tag[pos] = tag;
+    for (i = 0; i < 3; ++i) s->lam[pos][i] = lam[i];
     ++s->count;
+}
+
+/* A kept solution's pose into the caller's slot: R, and the centre with the normalisation
+ * undone. */
+static void rp3p_put(const struct rp3p_problem *p, const double r[9], const double mean[3],
+                     double rotation[3][3], double centre[3])
+{
+    int i, c;
+    for (i = 0; i < 3; ++i) {
+        centre[i] = p->centroid[i] + p->scale * mean[i];
+        for (c = 0; c < 3; ++c) rotation[i][c] = r[3 * i + c];
+    }
 }
 
 /* Stage collect: where lam is the same root as a solution already kept (|gap|^2 <= 2 tol^2
  * (|l|^2 + |l'|^2), or rp3p_same_root either way), the one with the smaller residual stays;
- * at most four; kept by increasing lambda of the caller's point 1, the normalisation of the
- * centre undone. */
-static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], const double r[9],
-                         const double mean[3], struct rp3p_solutions *s,
-                         double rotation[4][3][3], double centre[4][3])
+ * at most four; kept by increasing lambda of the caller's point 1 (rp3p_put writes their
+ * poses once the set is final). */
+static void rp3p_collect(const struct rp3p_problem *p, const double lam[3], int tag,
+                         struct rp3p_solutions *s)
 {
     double in[RP3P_SIDE_SIZE];
     int i;
     for (i = 0; i < RP3P_SIDE_SIZE; ++i) in[i] = p->side[i];
     for (i = 0; i < 3; ++i) in[RP3P_SIDE_LAM + i] = lam[i];
-    rp3p_keep(p, lam, r, mean, rp3p_inverse_norm2(p, lam), rp3p_residual(in, p->w), s, rotation,
-              centre);
+    rp3p_keep(p, lam, rp3p_inverse_norm2(p, lam), rp3p_residual(in, p->w), tag, s);
 }
 
 /* The order in which the solver takes the points (see canonical_order in resection/solver.py):
@@ -792,10 +785,11 @@ static int rp3p_prepare(const double image[3][2], const double object[3][3], dou
 static void rp3p_solve(struct rp3p_problem *p, struct rp3p_solutions *s,
                        double rotation[4][3][3], double centre[4][3])
 {
+    double r[8][9], mean[8][3]; /* the pose of each candidate (at most 4 roots + 4 second) */
     int j;
     for (j = 0; j < p->nroots + p->nextra; ++j) { /* (second candidates are appended) */
         const int near = j >= p->nroots || p->twin[j];
-        double lam[3], r[9], mean[3];
+        double lam[3];
         if (!rp3p_start(p, j, lam) || !rp3p_polish(p, near, lam)) continue;
         /* two solutions close to one double root can both be missed by Newton from the twin
          * starts: from a converged near candidate also start at the second root along the
@@ -803,8 +797,10 @@ static void rp3p_solve(struct rp3p_problem *p, struct rp3p_solutions *s,
         if (near && !(j >= p->nroots && p->second[j - p->nroots]) && p->nextra < 4 &&
             rp3p_second_root(p->side, lam, p->extra[p->nextra]))
             p->second[p->nextra++] = 1;
-        if (rp3p_rotation(p, lam, r, mean)) rp3p_collect(p, lam, r, mean, s, rotation, centre);
+        if (rp3p_rotation(p, lam, r[j], mean[j])) rp3p_collect(p, lam, j, s);
     }
+    for (j = 0; j < s->count; ++j)
+        rp3p_put(p, r[s->tag[j]], mean[s->tag[j]], rotation[j], centre[j]);
 }
 
 /* The scale factors of the solutions s of problem p, in the caller's order of the points:
@@ -849,6 +845,25 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 #define RP3P_LANE(k, l) ((k) * RP3P_LANES + (l)) /* value k of lane l */
 #define RP3P_FIN(x) (fabs(x) <= DBL_MAX)         /* isfinite as a compare (vectorises) */
 
+/* A block of problems side by side (rows of RP3P_LANES values, the kernels' layout). */
+struct rp3p_prep {
+    double src[15 * RP3P_LANES], z[RP3P_LANES];                   /* the caller's order */
+    double im[6 * RP3P_LANES], ob[9 * RP3P_LANES];                 /* the canonical order */
+    double perm[3 * RP3P_LANES];                                   /* rp3p_problem.perm */
+    double obj[9 * RP3P_LANES], centroid[3 * RP3P_LANES], scale[RP3P_LANES], inv_z[RP3P_LANES];
+    double data[RP3P_SCALE_SYSTEM_IN_SIZE * RP3P_LANES];
+    double sides[RP3P_OBJECT_DUAL_BASIS_IN_SIZE * RP3P_LANES], mean[3 * RP3P_LANES];
+    double dual[RP3P_OBJECT_DUAL_BASIS_OUT_SIZE * RP3P_LANES];
+    double gd[RP3P_GD_SIZE * RP3P_LANES], e[RP3P_ELIMINANT_OUT_SIZE * RP3P_LANES];
+    double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
+    double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
+    long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
+};
+
+#if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
+#error "the prepared block no longer holds what the kernels of the preparation write"
+#endif
+
 /* The candidates of a block side by side: rows of RP3P_LANES values (structure of arrays,
  * the layout of the *_lanes kernels); ok: a solution so far, rare: for the single solver. */
 struct rp3p_lanes {
@@ -877,27 +892,33 @@ struct rp3p_lanes {
 #error "a kernel of the lanes reads an input that rp3p_lanes_load does not copy"
 #endif
 
-/* Rows at .. at+count-1 of lane l of buf from v[at ..]. */
-static void rp3p_lanes_row(double *buf, const double *v, int at, int count, int l)
+/* Lane l: the root v of problem b of the prepared block q (what rp3p_prep_resume would
+ * leave in its rp3p_problem, read from the block's lanes). */
+static void rp3p_lanes_load(struct rp3p_lanes *s, const struct rp3p_prep *q, int b, double v,
+                            int l)
 {
+    const double *img = q->data + RP3P_LANE(RP3P_SCALE_SYSTEM_IN_IMAGE, b);
     int k;
-    for (k = at; k < at + count; ++k) buf[RP3P_LANE(k, l)] = v[k];
-}
-
-/* Lane l: the root v of problem p. */
-static void rp3p_lanes_load(struct rp3p_lanes *s, const struct rp3p_problem *p, double v, int l)
-{
-    int k;
-    for (k = 0; k < RP3P_GD_SIZE; ++k) s->eq12[RP3P_LANE(RP3P_EQ12_GD + k, l)] = p->gd[k];
+    for (k = 0; k < RP3P_GD_SIZE; ++k)
+        s->eq12[RP3P_LANE(RP3P_EQ12_GD + k, l)] = q->gd[RP3P_LANE(k, b)];
     s->eq12[RP3P_LANE(RP3P_BACK_SUBSTITUTION_IN_v, l)] = v;
-    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_IMAGE, RP3P_IMAGE_SIZE, l);
-    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_SIDE, 6, l);
-    rp3p_lanes_row(s->side, p->side, RP3P_SIDE_RESIDUAL_IN_DIST, 3, l);
-    rp3p_lanes_row(s->ain, p->ain, RP3P_ALIGNMENT_IN_DUAL, 9, l);
-    rp3p_lanes_row(s->ain, p->ain, RP3P_ALIGNMENT_IN_IMAGE, RP3P_IMAGE_SIZE, l);
-    rp3p_lanes_row(s->cin, p->cin, RP3P_MEAN_CENTRE_IN_MEAN, 3, l);
-    rp3p_lanes_row(s->cin, p->cin, RP3P_MEAN_CENTRE_IN_IMAGE, RP3P_IMAGE_SIZE, l);
-    for (k = 0; k < 3; ++k) s->w[RP3P_LANE(k, l)] = p->w[k];
+    for (k = 0; k < RP3P_IMAGE_SIZE; ++k) {
+        const double x = img[k * RP3P_LANES];
+        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_IMAGE + k, l)] = x;
+        s->ain[RP3P_LANE(RP3P_ALIGNMENT_IN_IMAGE + k, l)] = x;
+        s->cin[RP3P_LANE(RP3P_MEAN_CENTRE_IN_IMAGE + k, l)] = x;
+    }
+    for (k = 0; k < 6; ++k) /* eq. 11's form: the image differences (rp3p_side_data) */
+        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_SIDE + k, l)] =
+            img[k * RP3P_LANES] - img[(k + 2) % 6 * RP3P_LANES];
+    for (k = 0; k < 3; ++k) {
+        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_DIST + k, l)] =
+            q->gd[RP3P_LANE(RP3P_SCALE_SYSTEM_OUT_d12 + k, b)];
+        s->cin[RP3P_LANE(RP3P_MEAN_CENTRE_IN_MEAN + k, l)] = q->mean[RP3P_LANE(k, b)];
+        s->w[RP3P_LANE(k, l)] = q->w[RP3P_LANE(k, b)];
+    }
+    for (k = 0; k < 9; ++k)
+        s->ain[RP3P_LANE(RP3P_ALIGNMENT_IN_DUAL + k, l)] = q->dual[RP3P_LANE(k, b)];
 }
 
 /* Rows at .. at+2 of buf (a kernel input) = lambda of each lane. */
@@ -994,37 +1015,42 @@ static void rp3p_lanes_fit(struct rp3p_lanes *s, int m)
     }
 }
 
-/* rp3p_collect of the lanes from .. to-1 of problem p, in order, into sol (empty); -1
- * (nothing written) if one of them is rare. */
+/* rp3p_collect of the lanes from .. to-1 of problem p, in order, into sol (empty), and the
+ * poses of those kept; -1 (nothing written) if one of them is rare. */
 static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_problem *p,
                               int from, int to, double rotation[4][3][3], double centre[4][3],
                               struct rp3p_solutions *sol)
 {
-    int l, k;
+    int l, k, j;
     for (l = from; l < to; ++l)
         if (s->rare[l]) return -1;
     for (l = from; l < to; ++l) {
-        double lam[3], r[9], mean[3];
+        double lam[3];
         if (!s->ok[l]) continue;
-        for (k = 0; k < 3; ++k) {
-            lam[k] = s->lam[RP3P_LANE(k, l)];
-            mean[k] = s->mean[RP3P_LANE(k, l)];
-        }
-        for (k = 0; k < 9; ++k) r[k] = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)];
-        rp3p_keep(p, lam, r, mean, s->inv2[l], s->fit[l], sol, rotation, centre);
+        for (k = 0; k < 3; ++k) lam[k] = s->lam[RP3P_LANE(k, l)];
+        rp3p_keep(p, lam, s->inv2[l], s->fit[l], l, sol);
+    }
+    for (j = 0; j < sol->count; ++j) {
+        double r[9], mean[3];
+        for (k = 0; k < 3; ++k) mean[k] = s->mean[RP3P_LANE(k, sol->tag[j])];
+        for (k = 0; k < 9; ++k)
+            r[k] = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, sol->tag[j])];
+        rp3p_put(p, r, mean, rotation[j], centre[j]);
     }
     return sol->count;
 }
 
-/* Lanes of problem p from lane m on (its roots that rp3p_start would take); -1 for a
- * near-double root (the single solver's: the twin starts and second roots). */
-static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_problem *p, int m)
+/* Lanes of problem b of the prepared block q (p its rp3p_prep_store) from lane m on: its
+ * roots that rp3p_start would take; -1 for a near-double root (the single solver's: the
+ * twin starts and second roots). */
+static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_prep *q, int b,
+                          const struct rp3p_problem *p, int m)
 {
     int j;
     for (j = 0; j < p->nroots; ++j)
         if (p->twin[j]) return -1;
     for (j = 0; j < p->nroots; ++j)
-        if (p->roots[j] > 0 && isfinite(p->roots[j])) rp3p_lanes_load(s, p, p->roots[j], m++);
+        if (p->roots[j] > 0 && isfinite(p->roots[j])) rp3p_lanes_load(s, q, b, p->roots[j], m++);
     return m;
 }
 
@@ -1036,25 +1062,6 @@ static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_problem *p, in
  * rp3p_prepare does, for the lanes of its roots or the single solver. */
 
 #define RP3P_SEL3(k, a, b, c) ((k) == 0.0 ? (a) : ((k) == 1.0 ? (b) : (c))) /* (a, b, c)[k] */
-
-/* A block of problems side by side (rows of RP3P_LANES values, the kernels' layout). */
-struct rp3p_prep {
-    double src[15 * RP3P_LANES], z[RP3P_LANES];                   /* the caller's order */
-    double im[6 * RP3P_LANES], ob[9 * RP3P_LANES];                 /* the canonical order */
-    double perm[3 * RP3P_LANES];                                   /* rp3p_problem.perm */
-    double obj[9 * RP3P_LANES], centroid[3 * RP3P_LANES], scale[RP3P_LANES], inv_z[RP3P_LANES];
-    double data[RP3P_SCALE_SYSTEM_IN_SIZE * RP3P_LANES];
-    double sides[RP3P_OBJECT_DUAL_BASIS_IN_SIZE * RP3P_LANES], mean[3 * RP3P_LANES];
-    double dual[RP3P_OBJECT_DUAL_BASIS_OUT_SIZE * RP3P_LANES];
-    double gd[RP3P_GD_SIZE * RP3P_LANES], e[RP3P_ELIMINANT_OUT_SIZE * RP3P_LANES];
-    double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
-    double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
-    long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
-};
-
-#if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
-#error "the prepared block no longer holds what the kernels of the preparation write"
-#endif
 
 /* The caller's problems into rows: src row 2i + c is image coordinate c of point i, row
  * 6 + 3i + c object coordinate c of point i. */
@@ -1279,38 +1286,20 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
     rp3p_prep_factor(q, &f, 1, m);
 }
 
-/* Problem b of the prepared block, left in p as rp3p_prepare leaves it; 0 where it has no
- * solution to look for. */
+/* What the lanes and rp3p_collect read of problem b of the prepared block, into p: the
+ * canonical order, the normalisation, lip2 and the roots; 0 where it has no solution to look
+ * for. rp3p_prep_resume adds the rest where the single solver takes the problem. */
 static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem *p)
 {
-    int i, c, k;
+    int i, k;
     if (!q->ok[b]) return 0;
     for (i = 0; i < 3; ++i) {
         p->perm[i] = (int)q->perm[RP3P_LANE(i, b)];
         p->centroid[i] = q->centroid[RP3P_LANE(i, b)];
-        p->cin[RP3P_MEAN_CENTRE_IN_MEAN + i] = q->mean[RP3P_LANE(i, b)];
-        for (c = 0; c < 3; ++c) p->obj[i][c] = q->obj[RP3P_LANE(3 * i + c, b)];
     }
     p->first = p->perm[0] == 0 ? 0 : (p->perm[1] == 0 ? 1 : 2);
     p->scale = q->scale[b];
     p->inv_z = q->inv_z[b];
-    for (k = 0; k < RP3P_SCALE_SYSTEM_IN_SIZE; ++k) p->data[k] = q->data[RP3P_LANE(k, b)];
-    for (k = 0; k < RP3P_GD_SIZE; ++k) p->gd[k] = q->gd[RP3P_LANE(k, b)];
-    for (k = 0; k < 9; ++k) p->ain[RP3P_ALIGNMENT_IN_DUAL + k] = q->dual[RP3P_LANE(k, b)];
-    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
-        p->ain[RP3P_ALIGNMENT_IN_IMAGE + k] = p->cin[RP3P_MEAN_CENTRE_IN_IMAGE + k] =
-            p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
-    p->have_frame = 0;
-    for (i = 0; i < 3; ++i) { /* rp3p_side_data, w and lip2 from the lanes */
-        p->w[i] = q->w[RP3P_LANE(i, b)];
-        p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
-        for (c = 0; c < 2; ++c)
-            p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i + c] =
-                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * i + c] -
-                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * ((i + 1) % 3) + c];
-    }
-    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
-        p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + k] = p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
     p->lip2 = q->lip2[b];
     p->nroots = 0;
     for (k = 0; k < 2; ++k)
@@ -1320,23 +1309,51 @@ static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem
     return 1;
 }
 
-/* rp3p_prepare for the first m problems of the arrays, in lanes; ready[b]: problem b has a
- * solution to look for. */
-static void rp3p_prep_block(struct rp3p_problem *p, int *ready, const double (*image)[3][2],
-                            const double (*object)[3][3], const double *z, int m)
+/* Problem b of the prepared block, after rp3p_prep_store, left in p as rp3p_prepare leaves
+ * it (for rp3p_solve). */
+static void rp3p_prep_resume(const struct rp3p_prep *q, int b, struct rp3p_problem *p)
 {
-    struct rp3p_prep q;
+    int i, c, k;
+    for (i = 0; i < 3; ++i) {
+        p->cin[RP3P_MEAN_CENTRE_IN_MEAN + i] = q->mean[RP3P_LANE(i, b)];
+        for (c = 0; c < 3; ++c) p->obj[i][c] = q->obj[RP3P_LANE(3 * i + c, b)];
+    }
+    for (k = 0; k < RP3P_SCALE_SYSTEM_IN_SIZE; ++k) p->data[k] = q->data[RP3P_LANE(k, b)];
+    for (k = 0; k < RP3P_GD_SIZE; ++k) p->gd[k] = q->gd[RP3P_LANE(k, b)];
+    for (k = 0; k < 9; ++k) p->ain[RP3P_ALIGNMENT_IN_DUAL + k] = q->dual[RP3P_LANE(k, b)];
+    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
+        p->ain[RP3P_ALIGNMENT_IN_IMAGE + k] = p->cin[RP3P_MEAN_CENTRE_IN_IMAGE + k] =
+            p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
+    p->have_frame = 0;
+    for (i = 0; i < 3; ++i) { /* rp3p_side_data, w from the lanes */
+        p->w[i] = q->w[RP3P_LANE(i, b)];
+        p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
+        for (c = 0; c < 2; ++c)
+            p->side[RP3P_SIDE_RESIDUAL_IN_SIDE + 2 * i + c] =
+                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * i + c] -
+                p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + 2 * ((i + 1) % 3) + c];
+    }
+    for (k = 0; k < RP3P_IMAGE_SIZE; ++k)
+        p->side[RP3P_SIDE_RESIDUAL_IN_IMAGE + k] = p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
+}
+
+/* rp3p_prepare for the first m problems of the arrays, in lanes, into q; p[b]: what
+ * rp3p_prep_store keeps of problem b, ready[b]: it has a solution to look for. */
+static void rp3p_prep_block(struct rp3p_prep *q, struct rp3p_problem *p, int *ready,
+                            const double (*image)[3][2], const double (*object)[3][3],
+                            const double *z, int m)
+{
     int b;
     /* (as rp3p_prep_normalise will: GCC cannot tell that its loop writes what kernels read) */
-    q.data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_z, 0)] = 1.0;
-    rp3p_prep_load(&q, image, object, z, m);
-    rp3p_prep_order(&q, m);
-    rp3p_prep_normalise(&q, m);
-    scale_system_lanes(q.data, q.gd, m);
-    rp3p_prep_side_data(&q, m);
-    eliminant_lanes(q.gd, q.e, m);
-    rp3p_prep_quartic(&q, m);
-    for (b = 0; b < m; ++b) ready[b] = rp3p_prep_store(&q, b, &p[b]);
+    q->data[RP3P_LANE(RP3P_SCALE_SYSTEM_IN_z, 0)] = 1.0;
+    rp3p_prep_load(q, image, object, z, m);
+    rp3p_prep_order(q, m);
+    rp3p_prep_normalise(q, m);
+    scale_system_lanes(q->data, q->gd, m);
+    rp3p_prep_side_data(q, m);
+    eliminant_lanes(q->gd, q->e, m);
+    rp3p_prep_quartic(q, m);
+    for (b = 0; b < m; ++b) ready[b] = rp3p_prep_store(q, b, &p[b]);
 }
 
 /* The caller's outputs from the first problem of a block on (scales: NULL or lambda). */
@@ -1349,8 +1366,8 @@ struct rp3p_out {
 
 /* The problems from .. to-1 of a prepared block, as many as fill the lanes, solved: returns
  * the first one left. */
-static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to,
-                      const struct rp3p_out *out)
+static int rp3p_round(const struct rp3p_prep *q, struct rp3p_problem *p, const int *ready,
+                      int from, int to, const struct rp3p_out *out)
 {
     struct rp3p_lanes s;
     int first[RP3P_BLOCK + 1], alone[RP3P_BLOCK], b, m = 0, added, end;
@@ -1358,7 +1375,7 @@ static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to
         first[b] = m;
         alone[b] = 0;
         if (!ready[b]) continue;
-        added = rp3p_lanes_add(&s, &p[b], m);
+        added = rp3p_lanes_add(&s, q, b, &p[b], m);
         alone[b] = added < 0;
         m = added < 0 ? m : added;
     }
@@ -1374,6 +1391,7 @@ static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to
             k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], out->rotation[b],
                                    out->centre[b], &sol);
         if (k < 0) { /* resection_p3p, from the problem prepared already */
+            rp3p_prep_resume(q, b, &p[b]);
             rp3p_solve(&p[b], &sol, out->rotation[b], out->centre[b]);
             k = sol.count;
         }
@@ -1387,10 +1405,11 @@ static int rp3p_round(struct rp3p_problem *p, const int *ready, int from, int to
 static long rp3p_block(long n, const double (*image)[3][2], const double (*object)[3][3],
                        const double *z, const struct rp3p_out *out)
 {
+    struct rp3p_prep q;
     struct rp3p_problem p[RP3P_BLOCK];
     int ready[RP3P_BLOCK], b, m = n < RP3P_BLOCK ? (int)n : RP3P_BLOCK;
-    rp3p_prep_block(p, ready, image, object, z, m);
-    for (b = 0; b < m;) b = rp3p_round(p, ready, b, m, out);
+    rp3p_prep_block(&q, p, ready, image, object, z, m);
+    for (b = 0; b < m;) b = rp3p_round(&q, p, ready, b, m, out);
     return m;
 }
 
