@@ -858,6 +858,7 @@ struct rp3p_prep {
     double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
     double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
     long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
+    long long twin[4 * RP3P_LANES]; /* rp3p_twins of the roots the factors have */
 };
 
 #if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
@@ -893,32 +894,34 @@ struct rp3p_lanes {
 #endif
 
 /* Lane l: the root v of problem b of the prepared block q (what rp3p_prep_resume would
- * leave in its rp3p_problem, read from the block's lanes). */
+ * leave in its rp3p_problem, read from the block's lanes). Addressed from the lane's own
+ * pointers, so that each value is at a constant offset: with int indices k * RP3P_LANES + l,
+ * GCC computes and spills every index where this is inlined. */
 static void rp3p_lanes_load(struct rp3p_lanes *s, const struct rp3p_prep *q, int b, double v,
                             int l)
 {
-    const double *img = q->data + RP3P_LANE(RP3P_SCALE_SYSTEM_IN_IMAGE, b);
+    const double *img = q->data + RP3P_LANE(RP3P_SCALE_SYSTEM_IN_IMAGE, b), *gd = q->gd + b;
+    const double *mean = q->mean + b, *w = q->w + b, *dual = q->dual + b;
+    double *eq12 = s->eq12 + l, *side = s->side + l, *ain = s->ain + l, *cin = s->cin + l;
     int k;
-    for (k = 0; k < RP3P_GD_SIZE; ++k)
-        s->eq12[RP3P_LANE(RP3P_EQ12_GD + k, l)] = q->gd[RP3P_LANE(k, b)];
-    s->eq12[RP3P_LANE(RP3P_BACK_SUBSTITUTION_IN_v, l)] = v;
+    for (k = 0; k < RP3P_GD_SIZE; ++k) eq12[(RP3P_EQ12_GD + k) * RP3P_LANES] = gd[k * RP3P_LANES];
+    eq12[RP3P_BACK_SUBSTITUTION_IN_v * RP3P_LANES] = v;
     for (k = 0; k < RP3P_IMAGE_SIZE; ++k) {
         const double x = img[k * RP3P_LANES];
-        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_IMAGE + k, l)] = x;
-        s->ain[RP3P_LANE(RP3P_ALIGNMENT_IN_IMAGE + k, l)] = x;
-        s->cin[RP3P_LANE(RP3P_MEAN_CENTRE_IN_IMAGE + k, l)] = x;
+        side[(RP3P_SIDE_RESIDUAL_IN_IMAGE + k) * RP3P_LANES] = x;
+        ain[(RP3P_ALIGNMENT_IN_IMAGE + k) * RP3P_LANES] = x;
+        cin[(RP3P_MEAN_CENTRE_IN_IMAGE + k) * RP3P_LANES] = x;
     }
     for (k = 0; k < 6; ++k) /* eq. 11's form: the image differences (rp3p_side_data) */
-        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_SIDE + k, l)] =
+        side[(RP3P_SIDE_RESIDUAL_IN_SIDE + k) * RP3P_LANES] =
             img[k * RP3P_LANES] - img[(k + 2) % 6 * RP3P_LANES];
     for (k = 0; k < 3; ++k) {
-        s->side[RP3P_LANE(RP3P_SIDE_RESIDUAL_IN_DIST + k, l)] =
-            q->gd[RP3P_LANE(RP3P_SCALE_SYSTEM_OUT_d12 + k, b)];
-        s->cin[RP3P_LANE(RP3P_MEAN_CENTRE_IN_MEAN + k, l)] = q->mean[RP3P_LANE(k, b)];
-        s->w[RP3P_LANE(k, l)] = q->w[RP3P_LANE(k, b)];
+        side[(RP3P_SIDE_RESIDUAL_IN_DIST + k) * RP3P_LANES] =
+            gd[(RP3P_SCALE_SYSTEM_OUT_d12 + k) * RP3P_LANES];
+        cin[(RP3P_MEAN_CENTRE_IN_MEAN + k) * RP3P_LANES] = mean[k * RP3P_LANES];
+        s->w[l + k * RP3P_LANES] = w[k * RP3P_LANES];
     }
-    for (k = 0; k < 9; ++k)
-        s->ain[RP3P_LANE(RP3P_ALIGNMENT_IN_DUAL + k, l)] = q->dual[RP3P_LANE(k, b)];
+    for (k = 0; k < 9; ++k) ain[(RP3P_ALIGNMENT_IN_DUAL + k) * RP3P_LANES] = dual[k * RP3P_LANES];
 }
 
 /* Rows at .. at+2 of buf (a kernel input) = lambda of each lane. */
@@ -1025,17 +1028,19 @@ static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_prob
     for (l = from; l < to; ++l)
         if (s->rare[l]) return -1;
     for (l = from; l < to; ++l) {
+        const double *at = s->lam + l; /* (constant offsets from here, see rp3p_lanes_load) */
         double lam[3];
         if (!s->ok[l]) continue;
-        for (k = 0; k < 3; ++k) lam[k] = s->lam[RP3P_LANE(k, l)];
+        for (k = 0; k < 3; ++k) lam[k] = at[k * RP3P_LANES];
         rp3p_keep(p, lam, s->inv2[l], s->fit[l], l, sol);
     }
     for (j = 0; j < sol->count; ++j) {
-        double r[9], mean[3];
-        for (k = 0; k < 3; ++k) mean[k] = s->mean[RP3P_LANE(k, sol->tag[j])];
-        for (k = 0; k < 9; ++k)
-            r[k] = s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, sol->tag[j])];
-        rp3p_put(p, r, mean, rotation[j], centre[j]);
+        const double *mean = s->mean + sol->tag[j];
+        const double *rot = s->orth + RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT, sol->tag[j]);
+        double r[9], m[3];
+        for (k = 0; k < 3; ++k) m[k] = mean[k * RP3P_LANES];
+        for (k = 0; k < 9; ++k) r[k] = rot[k * RP3P_LANES];
+        rp3p_put(p, r, m, rotation[j], centre[j]);
     }
     return sol->count;
 }
@@ -1253,6 +1258,22 @@ static void rp3p_prep_factor(struct rp3p_prep *restrict q, struct rp3p_ferrari *
     }
 }
 
+/* rp3p_twins in lanes: root j (of a factor that has its roots) is a twin where another such
+ * root is (nearly) equal. */
+static void rp3p_prep_twins(struct rp3p_prep *q, int m)
+{
+    int l, i, j;
+    for (j = 0; j < 4; ++j)
+        for (l = 0; l < m; ++l) {
+            const double rj = q->roots[RP3P_LANE(j, l)];
+            long long twin = 0;
+            for (i = 0; i < 4; ++i)
+                twin |= (i != j) & q->pair[RP3P_LANE(i / 2, l)] &
+                        (fabs(q->roots[RP3P_LANE(i, l)] - rj) <= RP3P_TWIN * fabs(rj));
+            q->twin[RP3P_LANE(j, l)] = twin;
+        }
+}
+
 /* rp3p_quartic_roots in lanes on the eliminants e of the block. */
 static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
 {
@@ -1284,6 +1305,7 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
     }
     rp3p_prep_factor(q, &f, 0, m);
     rp3p_prep_factor(q, &f, 1, m);
+    rp3p_prep_twins(q, m);
 }
 
 /* What the lanes and rp3p_collect read of problem b of the prepared block, into p: the
@@ -1291,21 +1313,25 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
  * for. rp3p_prep_resume adds the rest where the single solver takes the problem. */
 static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem *p)
 {
+    const double *perm = q->perm + b, *centroid = q->centroid + b, *roots = q->roots + b;
     int i, k;
     if (!q->ok[b]) return 0;
     for (i = 0; i < 3; ++i) {
-        p->perm[i] = (int)q->perm[RP3P_LANE(i, b)];
-        p->centroid[i] = q->centroid[RP3P_LANE(i, b)];
+        p->perm[i] = (int)perm[i * RP3P_LANES];
+        p->centroid[i] = centroid[i * RP3P_LANES];
     }
     p->first = p->perm[0] == 0 ? 0 : (p->perm[1] == 0 ? 1 : 2);
     p->scale = q->scale[b];
     p->inv_z = q->inv_z[b];
     p->lip2 = q->lip2[b];
-    p->nroots = 0;
-    for (k = 0; k < 2; ++k)
-        if (q->pair[RP3P_LANE(k, b)])
-            for (i = 0; i < 2; ++i) p->roots[p->nroots++] = q->roots[RP3P_LANE(2 * k + i, b)];
-    rp3p_twins(p);
+    p->nroots = p->nextra = 0;
+    for (k = 0; k < 4; ++k) {
+        p->second[k] = 0;
+        if (q->pair[RP3P_LANE(k / 2, b)]) {
+            p->twin[p->nroots] = (int)q->twin[RP3P_LANE(k, b)];
+            p->roots[p->nroots++] = roots[k * RP3P_LANES];
+        }
+    }
     return 1;
 }
 
