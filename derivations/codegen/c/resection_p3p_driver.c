@@ -824,7 +824,8 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
                          double scales[4][3])
 {
     struct rp3p_problem p;
-    struct rp3p_solutions s = {0};
+    struct rp3p_solutions s; /* (only count: a slot is read once it is written) */
+    s.count = 0;
     if (!rp3p_prepare(image, object, camera_constant, &p)) return 0;
     rp3p_solve(&p, &s, rotation, centre);
     if (scales != NULL) rp3p_scales(&p, &s, scales);
@@ -858,7 +859,6 @@ struct rp3p_prep {
     double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
     double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
     long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
-    long long twin[4 * RP3P_LANES]; /* rp3p_twins of the roots the factors have */
 };
 
 #if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
@@ -1258,22 +1258,6 @@ static void rp3p_prep_factor(struct rp3p_prep *restrict q, struct rp3p_ferrari *
     }
 }
 
-/* rp3p_twins in lanes: root j (of a factor that has its roots) is a twin where another such
- * root is (nearly) equal. */
-static void rp3p_prep_twins(struct rp3p_prep *q, int m)
-{
-    int l, i, j;
-    for (j = 0; j < 4; ++j)
-        for (l = 0; l < m; ++l) {
-            const double rj = q->roots[RP3P_LANE(j, l)];
-            long long twin = 0;
-            for (i = 0; i < 4; ++i)
-                twin |= (i != j) & q->pair[RP3P_LANE(i / 2, l)] &
-                        (fabs(q->roots[RP3P_LANE(i, l)] - rj) <= RP3P_TWIN * fabs(rj));
-            q->twin[RP3P_LANE(j, l)] = twin;
-        }
-}
-
 /* rp3p_quartic_roots in lanes on the eliminants e of the block. */
 static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
 {
@@ -1305,7 +1289,6 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
     }
     rp3p_prep_factor(q, &f, 0, m);
     rp3p_prep_factor(q, &f, 1, m);
-    rp3p_prep_twins(q, m);
 }
 
 /* What the lanes and rp3p_collect read of problem b of the prepared block, into p: the
@@ -1324,14 +1307,11 @@ static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem
     p->scale = q->scale[b];
     p->inv_z = q->inv_z[b];
     p->lip2 = q->lip2[b];
-    p->nroots = p->nextra = 0;
-    for (k = 0; k < 4; ++k) {
-        p->second[k] = 0;
-        if (q->pair[RP3P_LANE(k / 2, b)]) {
-            p->twin[p->nroots] = (int)q->twin[RP3P_LANE(k, b)];
-            p->roots[p->nroots++] = roots[k * RP3P_LANES];
-        }
-    }
+    p->nroots = 0;
+    for (k = 0; k < 2; ++k)
+        if (q->pair[RP3P_LANE(k, b)])
+            for (i = 0; i < 2; ++i) p->roots[p->nroots++] = roots[(2 * k + i) * RP3P_LANES];
+    rp3p_twins(p);
     return 1;
 }
 
@@ -1411,8 +1391,9 @@ static int rp3p_round(const struct rp3p_prep *q, struct rp3p_problem *p, const i
     rp3p_lanes_rotation(&s, m);
     rp3p_lanes_fit(&s, m);
     for (b = from; b < end; ++b) {
-        struct rp3p_solutions sol = {0};
+        struct rp3p_solutions sol; /* (only count: a slot is read once it is written) */
         int k = first[b] == first[b + 1] && !alone[b] ? 0 : -1; /* (no lanes: no solution) */
+        sol.count = 0;
         if (!alone[b] && k < 0)
             k = rp3p_lanes_collect(&s, &p[b], first[b], first[b + 1], out->rotation[b],
                                    out->centre[b], &sol);
