@@ -2082,6 +2082,9 @@ int resection_p3p_scales(const double image[3][2], const double object[3][3],
 #define RP3P_BLOCK (RP3P_LANES / 2) /* problems per block (most have 1-2 roots in lanes) */
 #define RP3P_LANE(k, l) ((k) * RP3P_LANES + (l)) /* value k of lane l */
 #define RP3P_FIN(x) (fabs(x) <= DBL_MAX)         /* isfinite as a compare (vectorises) */
+/* A lane's flag as a double, 1 or 0: masks as wide as the values they select between, so
+ * that the loops vectorise also with SSE2 (flags of another width there keep them scalar) */
+#define RP3P_MASK(c) ((c) ? 1.0 : 0.0)
 
 /* A block of problems side by side (rows of RP3P_LANES values, the kernels' layout). */
 struct rp3p_prep {
@@ -2095,7 +2098,7 @@ struct rp3p_prep {
     double gd[RP3P_GD_SIZE * RP3P_LANES], e[RP3P_ELIMINANT_OUT_SIZE * RP3P_LANES];
     double w[3 * RP3P_LANES], lip2[RP3P_LANES]; /* rp3p_problem.w, .lip2 */
     double roots[4 * RP3P_LANES]; /* roots 2k, 2k+1 from the quadratic factor k */
-    long long ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* normalised; factor k has its roots */
+    double ok[RP3P_LANES], pair[2 * RP3P_LANES]; /* 1 or 0: normalised; factor k has roots */
 };
 
 #if RP3P_OBJECT_DUAL_BASIS_OUT_SIZE != 9 || RP3P_ELIMINANT_OUT_SIZE != 5
@@ -2114,7 +2117,7 @@ struct rp3p_lanes {
     double orth[RP3P_ORTHONORMALISATION_OUT_SIZE * RP3P_LANES];
     double mean[3 * RP3P_LANES], f[3 * RP3P_LANES], jac[RP3P_SIDE_JACOBIAN_OUT_SIZE * RP3P_LANES];
     double fit[RP3P_LANES], inv2[RP3P_LANES];
-    long long ok[RP3P_LANES], rare[RP3P_LANES]; /* (the width of a double: one mask per lane) */
+    double ok[RP3P_LANES], rare[RP3P_LANES]; /* 1 or 0 (see RP3P_MASK) */
 };
 
 #if RP3P_BACK_SUBSTITUTION_OUT_SIZE != 3 || RP3P_SIDE_NEWTON_STEP_OUT_SIZE != 3 ||            \
@@ -2179,8 +2182,8 @@ static void rp3p_lanes_start(struct rp3p_lanes *s, int m)
     for (l = 0; l < m; ++l) {
         const double a = s->lam[RP3P_LANE(0, l)], b = s->lam[RP3P_LANE(other, l)];
         const double fb = s->lam[RP3P_LANE(RP3P_FALLBACK_INDEX, l)];
-        s->ok[l] = RP3P_FIN(a) & (a > 0) & RP3P_FIN(b) & (b > 0);
-        s->rare[l] = s->ok[l] & !(RP3P_FIN(fb) & (fb > 0));
+        s->ok[l] = RP3P_MASK(RP3P_FIN(a) & (a > 0) & RP3P_FIN(b) & (b > 0));
+        s->rare[l] = RP3P_MASK((s->ok[l] != 0) & !(RP3P_FIN(fb) & (fb > 0)));
     }
 }
 
@@ -2208,8 +2211,10 @@ static void rp3p_lanes_polish(struct rp3p_lanes *s, int m)
             step[k] = s->step[RP3P_LANE(k, l)];
             lam[k] = s->lam[RP3P_LANE(k, l)];
         }
-        s->rare[l] |= s->ok[l] & !rp3p_negligible(step, lam, RP3P_ACCEPT_STEP_TOLERANCE);
-        s->ok[l] &= rp3p_physical(lam);
+        s->rare[l] = RP3P_MASK((s->rare[l] != 0) | ((s->ok[l] != 0) &
+                                                    !rp3p_negligible(step, lam,
+                                                                     RP3P_ACCEPT_STEP_TOLERANCE)));
+        s->ok[l] = RP3P_MASK((s->ok[l] != 0) & rp3p_physical(lam));
     }
 }
 
@@ -2232,8 +2237,9 @@ static void rp3p_lanes_rotation(struct rp3p_lanes *s, int m)
         double z = 0.0; /* (rp3p_finite of R and the centre) */
         for (k = 0; k < 9; ++k) z += s->orth[RP3P_LANE(RP3P_ORTHONORMALISATION_OUT_ROT + k, l)] * 0.0;
         for (k = 0; k < 3; ++k) z += s->mean[RP3P_LANE(k, l)] * 0.0;
-        s->rare[l] |= s->ok[l] & !(defect <= RP3P_ORTHOGONALITY_TOLERANCE);
-        s->ok[l] &= z == 0.0;
+        s->rare[l] = RP3P_MASK((s->rare[l] != 0) |
+                               ((s->ok[l] != 0) & !(defect <= RP3P_ORTHOGONALITY_TOLERANCE)));
+        s->ok[l] = RP3P_MASK((s->ok[l] != 0) & (z == 0.0));
     }
 }
 
@@ -2263,11 +2269,11 @@ static int rp3p_lanes_collect(const struct rp3p_lanes *s, const struct rp3p_prob
 {
     int l, k, j;
     for (l = from; l < to; ++l)
-        if (s->rare[l]) return -1;
+        if (s->rare[l] != 0) return -1;
     for (l = from; l < to; ++l) {
         const double *at = s->lam + l; /* (constant offsets from here, see rp3p_lanes_load) */
         double lam[3];
-        if (!s->ok[l]) continue;
+        if (s->ok[l] == 0) continue;
         for (k = 0; k < 3; ++k) lam[k] = at[k * RP3P_LANES];
         rp3p_keep(p, lam, s->inv2[l], s->fit[l], l, sol);
     }
@@ -2400,7 +2406,8 @@ static void rp3p_prep_normalise(struct rp3p_prep *q, int m)
                     fabs(q->ob[RP3P_LANE(3 * i + c, b)] - q->centroid[RP3P_LANE(c, b)]);
                 big = a > big ? a : big;
             }
-        q->ok[b] = (q->z[b] > 0) & RP3P_FIN(q->z[b]) & (fin == 0.0) & (big > 0) & RP3P_FIN(big);
+        q->ok[b] =
+            RP3P_MASK((q->z[b] > 0) & RP3P_FIN(q->z[b]) & (fin == 0.0) & (big > 0) & RP3P_FIN(big));
         q->scale[b] = big;
         inv = 1.0 / big;
         q->inv_z[b] = 1.0 / q->z[b];
@@ -2441,7 +2448,7 @@ static void rp3p_prep_side_data(struct rp3p_prep *q, int m)
 struct rp3p_ferrari {
     double b[RP3P_LANES], p[RP3P_LANES], q[RP3P_LANES], r[RP3P_LANES], cc[RP3P_LANES];
     double cd[RP3P_LANES], m[RP3P_LANES], s2[RP3P_LANES], t[RP3P_LANES];
-    long long use[RP3P_LANES];
+    double use[RP3P_LANES];
 };
 
 /* rp3p_cubic_largest_root in lanes, (b, c, d) = (p, cc, cd) -> m: the cube root or the arc
@@ -2449,7 +2456,7 @@ struct rp3p_ferrari {
 static void rp3p_prep_cubic(struct rp3p_ferrari *f, int m)
 {
     double p[RP3P_LANES], q[RP3P_LANES], big[RP3P_LANES], rho[RP3P_LANES], ca[RP3P_LANES];
-    long long one[RP3P_LANES]; /* disc > 0: one real root, Cardano */
+    double one[RP3P_LANES]; /* disc > 0: one real root, Cardano (1 or 0) */
     int l;
     for (l = 0; l < m; ++l) {
         const double b = f->p[l], c = f->cc[l], d = f->cd[l];
@@ -2457,7 +2464,7 @@ static void rp3p_prep_cubic(struct rp3p_ferrari *f, int m)
         p[l] = c - b * b * (1.0 / 3.0);
         q[l] = (b * b * (2.0 / 27.0) - c * (1.0 / 3.0)) * b + d;
         disc = 0.25 * q[l] * q[l] + p[l] * p[l] * p[l] * (1.0 / 27.0);
-        one[l] = disc > 0;
+        one[l] = RP3P_MASK(disc > 0);
         big[l] = -0.5 * q[l] - copysign(sqrt(disc > 0 ? disc : 0.0), q[l]);
         r = sqrt(p[l] < 0 ? p[l] * (-1.0 / 3.0) : 0.0);
         a = -0.5 * q[l] / (r * r * r);
@@ -2465,10 +2472,12 @@ static void rp3p_prep_cubic(struct rp3p_ferrari *f, int m)
         ca[l] = a > 1.0 ? 1.0 : (a < -1.0 ? -1.0 : a);
         rho[l] = r;
     }
-    for (l = 0; l < m; ++l) f->m[l] = one[l] ? cbrt(big[l]) : cos(acos(ca[l]) * (1.0 / 3.0));
+    for (l = 0; l < m; ++l)
+        f->m[l] = one[l] != 0 ? cbrt(big[l]) : cos(acos(ca[l]) * (1.0 / 3.0));
     for (l = 0; l < m; ++l) {
         const double w = f->m[l], cardano = w - p[l] / (3.0 * w);
-        f->m[l] = (one[l] ? (w != 0 ? cardano : 0.0) : 2.0 * rho[l] * w) - f->p[l] * (1.0 / 3.0);
+        f->m[l] =
+            (one[l] != 0 ? (w != 0 ? cardano : 0.0) : 2.0 * rho[l] * w) - f->p[l] * (1.0 / 3.0);
     }
 }
 
@@ -2487,9 +2496,9 @@ static void rp3p_prep_factor(struct rp3p_prep *restrict q, struct rp3p_ferrari *
         const double r0 = disc >= 0 ? y1 - 0.25 * b : -0.5 * bq - 0.5 * sd - 0.25 * b;
         const double r1 = disc >= 0 ? y2 - 0.25 * b : -0.5 * bq + 0.5 * sd - 0.25 * b;
         const double i0 = 1.0 / r0, i1 = 1.0 / r1;
-        const long long flip = f->use[l] > 1;
-        const long long near = 0.5 * sd <= RP3P_NEAR_REAL * (1.0 + fabs(0.5 * bq));
-        q->pair[RP3P_LANE(k, l)] = (f->use[l] != 0) & ((disc >= 0) | near);
+        const int flip = f->use[l] > 1;
+        const int near = 0.5 * sd <= RP3P_NEAR_REAL * (1.0 + fabs(0.5 * bq));
+        q->pair[RP3P_LANE(k, l)] = RP3P_MASK((f->use[l] != 0) & ((disc >= 0) | near));
         q->roots[RP3P_LANE(2 * k, l)] = flip ? i0 : r0;
         q->roots[RP3P_LANE(2 * k + 1, l)] = flip ? i1 : r1;
     }
@@ -2510,7 +2519,7 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
         const double k3 = flip ? e[RP3P_LANES] : e[3 * RP3P_LANES], inv = 1.0 / k0;
         const double c = e[2 * RP3P_LANES] * inv, d = k3 * inv, b = k1 * inv, bb = b * b;
         f.b[l] = b;
-        f.use[l] = ((fin == 0.0) & (k0 != 0)) * (1 + flip);
+        f.use[l] = (fin == 0.0) & (k0 != 0) ? (flip ? 2.0 : 1.0) : 0.0;
         f.p[l] = c - 0.375 * bb;
         f.q[l] = (0.125 * bb - 0.5 * c) * b + d;
         f.r[l] = ((-0.01171875 * bb + 0.0625 * c) * b - 0.25 * d) * b + k4 * inv;
@@ -2535,7 +2544,7 @@ static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem
 {
     const double *perm = q->perm + b, *centroid = q->centroid + b, *roots = q->roots + b;
     int i, k;
-    if (!q->ok[b]) return 0;
+    if (q->ok[b] == 0) return 0;
     for (i = 0; i < 3; ++i) {
         p->perm[i] = (int)perm[i * RP3P_LANES];
         p->centroid[i] = centroid[i * RP3P_LANES];
@@ -2546,7 +2555,7 @@ static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem
     p->lip2 = q->lip2[b];
     p->nroots = 0;
     for (k = 0; k < 2; ++k)
-        if (q->pair[RP3P_LANE(k, b)])
+        if (q->pair[RP3P_LANE(k, b)] != 0)
             for (i = 0; i < 2; ++i) p->roots[p->nroots++] = roots[(2 * k + i) * RP3P_LANES];
     rp3p_twins(p);
     return 1;
