@@ -1566,7 +1566,7 @@ static int rp3p_second_root(const double side[RP3P_SIDE_SIZE], const double lam[
 /* One problem, normalised, and what its stages share (a local of the caller: no globals). */
 struct rp3p_problem {
     double obj[3][3];                        /* object points, centred, largest offset 1 */
-    double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_collect */
+    double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_put */
     double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
     double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
     double side[RP3P_SIDE_SIZE];             /* eq. 11's form: image, differences, D */
@@ -2306,8 +2306,9 @@ static int rp3p_lanes_add(struct rp3p_lanes *s, const struct rp3p_prep *q, int b
  * rp3p_prepare for up to RP3P_BLOCK problems side by side, operation for operation: the
  * canonical order and the normalisation by selects, scale_system, object_dual_basis and
  * eliminant as lane kernels, Ferrari's quartic with only the cube root or the arc cosine of
- * its resolvent outside the vector loops; rp3p_prep_store then leaves each problem as
- * rp3p_prepare does, for the lanes of its roots or the single solver. */
+ * its resolvent outside the vector loops. The lanes of the roots read the block itself;
+ * rp3p_prep_store keeps what the collection needs of each problem, and rp3p_prep_resume
+ * leaves a problem as rp3p_prepare does where the single solver takes it. */
 
 #define RP3P_SEL3(k, a, b, c) ((k) == 0.0 ? (a) : ((k) == 1.0 ? (b) : (c))) /* (a, b, c)[k] */
 
