@@ -1566,7 +1566,7 @@ static int rp3p_second_root(const double side[RP3P_SIDE_SIZE], const double lam[
 /* One problem, normalised, and what its stages share (a local of the caller: no globals). */
 struct rp3p_problem {
     double obj[3][3];                        /* object points, centred, largest offset 1 */
-    double centroid[3], scale, inv_z;        /* the normalisation, undone by rp3p_put */
+    double centroid[3], scale, inv_z;        /* the normalisation (rp3p_put, rp3p_scales) */
     double data[RP3P_SCALE_SYSTEM_IN_SIZE];  /* x/z, y/z, z = 1 and the differences of eq. 7 */
     double gd[RP3P_GD_SIZE], w[3];           /* g and d of eq. 12, w = 1 / d */
     double side[RP3P_SIDE_SIZE];             /* eq. 11's form: image, differences, D */
@@ -1911,13 +1911,19 @@ static void rp3p_move(struct rp3p_solutions *s, int from, int to)
     for (i = 0; i < 3; ++i) s->lam[to][i] = s->lam[from][i];
 }
 
+/* Removes solution pos of s (the later ones move up). */
+static void rp3p_drop(struct rp3p_solutions *s, int pos)
+{
+    for (--s->count; pos < s->count; ++pos) rp3p_move(s, pos + 1, pos);
+}
+
 /* rp3p_collect, given the residual fit and inv2 = |J(lam)^-1|_F^2 at lam; tag: its pose. */
 static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], double inv2, double fit,
                       int tag, struct rp3p_solutions *s)
 {
     const double size2 = lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2];
     const int key = p->first;
-    int i, pos, at;
+    int i, pos;
     for (pos = 0; pos < s->count; ++pos) {
         const double g0 = s->lam[pos][0] - lam[0], g1 = s->lam[pos][1] - lam[1];
         const double g2 = s->lam[pos][2] - lam[2], gap2 = g0 * g0 + g1 * g1 + g2 * g2;
@@ -1925,7 +1931,7 @@ static void rp3p_keep(const struct rp3p_problem *p, const double lam[3], double 
                         (size2 + s->size2[pos]) ||
             rp3p_same_root(gap2, s->inv2[pos], p->lip2) || rp3p_same_root(gap2, inv2, p->lip2)) {
             if (!(fit < s->fit[pos])) return;
-            for (--s->count, at = pos--; at < s->count; ++at) rp3p_move(s, at + 1, at);
+            rp3p_drop(s, pos--); /* (and look at the next one, now at pos) */
         }
     }
     if (s->count == 4) return;
@@ -2538,9 +2544,10 @@ static void rp3p_prep_quartic(struct rp3p_prep *q, int m)
     rp3p_prep_factor(q, &f, 1, m);
 }
 
-/* What the lanes and rp3p_collect read of problem b of the prepared block, into p: the
- * canonical order, the normalisation, lip2 and the roots; 0 where it has no solution to look
- * for. rp3p_prep_resume adds the rest where the single solver takes the problem. */
+/* What the round reads of problem b of the prepared block outside its lanes, into p: the
+ * roots and twins (rp3p_lanes_add), the order and lip2 (rp3p_keep), the normalisation
+ * (rp3p_put, rp3p_scales); 0 where it has no solution to look for. rp3p_prep_resume adds the
+ * rest where the single solver takes the problem. */
 static int rp3p_prep_store(const struct rp3p_prep *q, int b, struct rp3p_problem *p)
 {
     const double *perm = q->perm + b, *centroid = q->centroid + b, *roots = q->roots + b;
@@ -2578,7 +2585,7 @@ static void rp3p_prep_resume(const struct rp3p_prep *q, int b, struct rp3p_probl
         p->ain[RP3P_ALIGNMENT_IN_IMAGE + k] = p->cin[RP3P_MEAN_CENTRE_IN_IMAGE + k] =
             p->data[RP3P_SCALE_SYSTEM_IN_IMAGE + k];
     p->have_frame = 0;
-    for (i = 0; i < 3; ++i) { /* rp3p_side_data, w from the lanes */
+    for (i = 0; i < 3; ++i) { /* rp3p_side_data, w from the block */
         p->w[i] = q->w[RP3P_LANE(i, b)];
         p->side[RP3P_SIDE_RESIDUAL_IN_DIST + i] = p->gd[RP3P_SCALE_SYSTEM_OUT_d12 + i];
         for (c = 0; c < 2; ++c)
