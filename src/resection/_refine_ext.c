@@ -707,6 +707,103 @@ static PyObject *degenerate(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* Python's max(a, b) and min(a, b): the first unless the second is larger (smaller). */
+static double py_max(double a, double b) { return b > a ? b : a; }
+static double py_min(double a, double b) { return b < a ? b : a; }
+
+/* single._scaled: u = v / its largest |component|; returns that component. */
+static double scaled_vector(const double v[3], double u[3])
+{
+    const double big = py_max(py_max(fabs(v[0]), fabs(v[1])), fabs(v[2]));
+    const double inv = big > 0 ? 1.0 / big : 1.0;
+    int k;
+    for (k = 0; k < 3; ++k) u[k] = v[k] * inv;
+    return big;
+}
+
+/* single._length and single._angle. */
+static double length_of(const double u[3], double big)
+{
+    return big * sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+}
+
+static double angle_of(const double a[3], const double b[3])
+{
+    const double cross[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                             a[0] * b[1] - a[1] * b[0]};
+    return atan2(length_of(cross, 1.0), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+}
+
+/* single.points_at_centre_of for one problem (the same tests in the same operations):
+ * found[k] = 1.0 where a pose with point k at the centre exists and is not among the m
+ * solutions `scales` (m x 3) whose valid[j] is nonzero. */
+static void at_centre_one(const double im[6], const double ob[9], double z, double ratio,
+                          const double *scales, const double *valid, Py_ssize_t m,
+                          double found[3])
+{
+    double ray[3][3], size[3], spread, v[3];
+    Py_ssize_t j;
+    int i, k, c;
+    for (i = 0; i < 3; ++i) {
+        v[0] = im[2 * i] / z, v[1] = im[2 * i + 1] / z, v[2] = -1.0;
+        size[i] = length_of(ray[i], scaled_vector(v, ray[i]));
+    }
+    spread = py_max(py_max(size[0], size[1]), size[2]) / py_min(py_min(size[0], size[1]), size[2]);
+    for (k = 0; k < 3; ++k) {
+        const int a = k == 0 ? 1 : 0, b = k == 2 ? 1 : 2; /* the other two, in order */
+        double side_a[3], side_b[3], r_a, r_b, gap, tol;
+        int close = 0;
+        found[k] = 0.0;
+        for (c = 0; c < 3; ++c) v[c] = ob[3 * a + c] - ob[3 * k + c];
+        r_a = length_of(side_a, scaled_vector(v, side_a));
+        for (c = 0; c < 3; ++c) v[c] = ob[3 * b + c] - ob[3 * k + c];
+        r_b = length_of(side_b, scaled_vector(v, side_b));
+        for (j = 0; j < m; ++j) {
+            const double *s = scales + 3 * j;
+            close |= valid[j] != 0.0 && s[k] <= 1e4 * ratio * py_max(py_max(s[0], s[1]), s[2]);
+        }
+        if (!(py_min(r_a, r_b) > 0) || close) continue;
+        gap = fabs(angle_of(side_a, side_b) - angle_of(ray[a], ray[b]));
+        tol = 4.0 * ratio * spread * (py_max(r_a, r_b) / py_min(r_a, r_b));
+        found[k] = gap <= tol && tol < 1e-2;
+    }
+}
+
+PyDoc_STRVAR(at_centre_doc,
+"at_centre(image, objects, z, ratio, scales, valid, out, N, m)\n"
+"--\n\n"
+"single.points_at_centre_of for N problems: image (N,3,2), objects (N,3,3), z (N,),\n"
+"scales (N,m,3), valid (N,m) float64 (nonzero: a solution); writes out (N,3) float64\n"
+"(1.0 where a pose with that point at the centre exists and is not returned).");
+
+static PyObject *at_centre(PyObject *self, PyObject *args)
+{
+    static const char *names[6] = {"image", "objects", "z", "scales", "valid", "out"};
+    PyObject *obj[6];
+    Py_buffer view[6];
+    Py_ssize_t nprob, m, sizes[6], q;
+    double ratio;
+    int k;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOdOOOnn", &obj[0], &obj[1], &obj[2], &ratio, &obj[3],
+                          &obj[4], &obj[5], &nprob, &m))
+        return NULL;
+    if (nprob < 0 || m < 0) {
+        PyErr_SetString(PyExc_ValueError, "at_centre: N and m must be non-negative");
+        return NULL;
+    }
+    sizes[0] = 48 * nprob, sizes[1] = 72 * nprob, sizes[2] = 8 * nprob;
+    sizes[3] = 24 * m * nprob, sizes[4] = 8 * m * nprob, sizes[5] = 24 * nprob;
+    if (get_buffers(obj, view, names, sizes, 6, 5) < 0) return NULL;
+    for (q = 0; q < nprob; ++q)
+        at_centre_one((const double *)view[0].buf + 6 * q, (const double *)view[1].buf + 9 * q,
+                      ((const double *)view[2].buf)[q], ratio,
+                      (const double *)view[3].buf + 3 * m * q,
+                      (const double *)view[4].buf + m * q, m, (double *)view[5].buf + 3 * q);
+    for (k = 0; k < 6; ++k) PyBuffer_Release(&view[k]);
+    Py_RETURN_NONE;
+}
+
 /* resect.triple_scores: the image-triangle area (units of z^2) of each triple, -1 where the
  * object triangle of the unit-scaled points has area <= threshold; numpy's operations. */
 static void score_triples(Py_ssize_t m, const double *image, double z, const double *unit,
@@ -777,6 +874,7 @@ static PyMethodDef methods[] = {
     {"spread_terms", spread_terms, METH_VARARGS, spread_terms_doc},
     {"triples", triples, METH_VARARGS, triples_doc},
     {"degenerate", degenerate, METH_VARARGS, degenerate_doc},
+    {"at_centre", at_centre, METH_VARARGS, at_centre_doc},
     {"cofactor", cofactor, METH_VARARGS, cofactor_doc},
     {NULL, NULL, 0, NULL},
 };

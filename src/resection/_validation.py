@@ -24,7 +24,6 @@ import functools
 import inspect
 import math
 import numbers
-import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -564,65 +563,3 @@ def points_at_centre(
             tol = 4.0 * ratio * spread * (np.maximum(r_i, r_j) / np.minimum(r_i, r_j))
         found[:, k] = (np.minimum(r_i, r_j) > 0) & ~close.any(axis=1) & (gap <= tol) & (tol < 1e-2)
     return found
-
-
-def _scaled_floats(v: list[float]) -> tuple[list[float], float]:
-    """:func:`_scaled` of one vector, in floats."""
-    big = max(abs(t) for t in v)
-    inv = 1.0 / big if big > 0 else 1.0
-    return [t * inv for t in v], big
-
-
-def _length_floats(u: list[float], big: float) -> float:
-    return big * math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-
-
-def _angle_floats(a: list[float], b: list[float]) -> float:
-    cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    return math.atan2(_length_floats(cross, 1.0), a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-
-
-def point_at_centre_floats(
-    image: list, objects: list, z: float, ratio: float, scales: list
-) -> list[int]:
-    """:func:`points_at_centre` of one problem in plain floats (numpy's per-call cost would be
-    most of a single ``p3p``): the points k (0-based) flagged. ``image`` (3, 2), ``objects``
-    (3, 3) and ``scales`` (m, 3) as nested lists."""
-    rays = [_scaled_floats([x / z, y / z, -1.0]) for x, y in image]
-    size = [_length_floats(*ray) for ray in rays]
-    spread = max(size) / min(size)
-    found = []
-    for k in range(3):
-        i, j = (m for m in range(3) if m != k)
-        side_i = _scaled_floats([a - b for a, b in zip(objects[i], objects[k], strict=True)])
-        side_j = _scaled_floats([a - b for a, b in zip(objects[j], objects[k], strict=True)])
-        r_i, r_j = _length_floats(*side_i), _length_floats(*side_j)
-        if not min(r_i, r_j) > 0 or any(s[k] <= 1e4 * ratio * max(s) for s in scales):
-            continue
-        gap = abs(_angle_floats(side_i[0], side_j[0]) - _angle_floats(rays[i][0], rays[j][0]))
-        tol = 4.0 * ratio * spread * (max(r_i, r_j) / min(r_i, r_j))
-        if gap <= tol < 1e-2:
-            found.append(k)
-    return found
-
-
-def warn_point_at_centre(
-    image: Array, objects: Array, z: float, ratio: float, scales: Array
-) -> None:
-    """Warn (:class:`PointAtCentreWarning`) where the three-point problem (reduced image
-    (3, 2), objects (3, 3)) with solutions ``scales`` (m, 3) has a pose with a point within
-    ``ratio`` of the projection centre that is not returned (:func:`points_at_centre`)."""
-    found = point_at_centre_floats(
-        np.asarray(image, dtype=float).tolist(),
-        np.asarray(objects, dtype=float).tolist(),
-        float(z),
-        ratio,
-        np.asarray(scales, dtype=float).reshape(-1, 3).tolist(),
-    )
-    for k in found:
-        warnings.warn(
-            f"object_points: a pose with point {k + 1} within MIN_SCALE_RATIO = {ratio:g} "
-            f"of the projection centre exists (λ{k + 1}/λ_max below it) and is not returned",
-            PointAtCentreWarning,
-            stacklevel=3,
-        )

@@ -161,6 +161,30 @@ def degenerate(image: Array, objects: Array, z: Array, parallel: float) -> NDArr
     return out != 0.0
 
 
+def points_at_centre(
+    image: Array, objects: Array, z: Array, ratio: float, scales: Array, valid: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """``single.points_at_centre_of`` in C for N problems (the same tests in the same
+    operations): (N, 3), problem n (reduced image (N, 3, 2), objects (N, 3, 3), z (N,)) has a
+    pose with point k within ``ratio`` of the centre that is not among its solutions
+    (``scales`` (N, m, 3) where ``valid`` (N, m))."""
+    module = EXTENSION.state()[0]
+    n, m = valid.shape
+    out = np.empty((n, 3))
+    module.at_centre(
+        _c_array(image),
+        _c_array(objects),
+        _c_array(z),
+        float(ratio),
+        _c_array(scales),
+        _c_array(valid),
+        out,
+        n,
+        m,
+    )
+    return out != 0.0
+
+
 #: Smallest Cholesky pivot of the equilibrated normal matrix (unit diagonal) inverted in C;
 #: below it (near rank deficiency) numpy's pseudo-inverse is taken.
 PIVOT = 1e-10

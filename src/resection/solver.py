@@ -90,7 +90,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import _validation, compiled, compiled_refine
+from resection import _validation, compiled, compiled_refine, single
 from resection._generated import kernels as k
 from resection._generated.constants import (  # shared with the C driver
     ACCEPT_STEP_TOLERANCE,
@@ -111,11 +111,10 @@ from resection.camera import Camera, solver_input
 from resection.options import DEFAULT, P3POptions, resolve
 from resection.pose import Pose
 from resection.quartic import quartic_roots
+from resection.single import PARALLEL
 
 Array = NDArray[np.float64]
 
-#: Rays closer than this angle (rad, 16 ulps) are numerically parallel: p3p rejects them.
-PARALLEL = 16 * np.finfo(float).eps
 #: Cayley route: |(a, b, c)|² above which the object frame is re-solved (angle > 120°).
 CAYLEY_LIMIT = 3.0
 #: κ = 27 det N / (tr N)³ of the normal matrix below which all three Q_k frames are tried and
@@ -159,9 +158,8 @@ class P3PBatch:
         if self.problem is None:
             return None
         image, objects, z = self.problem
-        found = _validation.points_at_centre(
-            image, objects, z, MIN_SCALE_RATIO, self.scales, self.valid
-        )
+        where = compiled_refine if compiled_refine.available() else _validation  # (same tests)
+        found = where.points_at_centre(image, objects, z, MIN_SCALE_RATIO, self.scales, self.valid)
         return found & ~degenerate(image, objects, z)[:, None]
 
     @property
@@ -982,28 +980,9 @@ def p3p_batch(
     return dataclasses.replace(res, problem=(reduced.copy(), objects.copy(), z.copy()))
 
 
-def _check_distinct(points: Array, name: str, what: str, z: float = 1.0) -> None:
-    """Coincident points; collinear object points and (numerically) parallel rays, both by
-    scale-invariant tests (unit vectors: no underflow at 1e-100, no overflow at 1e200).
-    Plain floats: for three points numpy's per-call overhead would dominate."""
-    p = points.tolist()
-    for i, j in PAIRS:
-        if p[i] == p[j]:
-            raise ValueError(f"{name}: points {i + 1} and {j + 1} coincide")
-    if what == "object":
-        d = [_unit_floats([a - b for a, b in zip(p[k], p[0], strict=True)]) for k in (1, 2)]
-        if _sine(d[0], d[1]) <= 1e-12:
-            raise ValueError(f"{name}: the three points are collinear (degenerate P3P)")
-    else:  # rays (x, y, −z) closer than PARALLEL rad cannot be told apart in float64
-        v = [_unit_floats([x / z, y / z, -1.0]) for x, y in p]
-        for i, j in PAIRS:
-            if _sine(v[i], v[j]) <= PARALLEL:
-                raise ValueError(f"{name}: the rays of points {i + 1} and {j + 1} are parallel")
-
-
 def degenerate(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
-    """(N,) the problems that :func:`p3p` refuses (:func:`_check_distinct`), by the same
-    tests in the same floating-point operations, vectorised: coincident image or object
+    """(N,) the problems that :func:`p3p` refuses (:func:`resection.single.check_distinct`),
+    by the same tests in the same floating-point operations, vectorised: coincident image or object
     points, collinear object points, numerically parallel rays. ``p3p_batch`` gives them no
     valid solution, so the two entry points agree on every degenerate input."""
     bad = np.zeros(image.shape[0], dtype=bool)
@@ -1022,7 +1001,7 @@ def degenerate(image: Array, objects: Array, z: Array) -> NDArray[np.bool_]:
 
 
 def _unit_rows(v: Array) -> Array:
-    """:func:`_unit_floats` of each row of v (N, 3)."""
+    """:func:`resection.single._unit` of each row of v (N, 3)."""
     a = np.abs(v)
     big = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
     v = v / big[:, None]
@@ -1031,27 +1010,11 @@ def _unit_rows(v: Array) -> Array:
 
 
 def _sine_rows(a: Array, b: Array) -> Array:
-    """:func:`_sine` of each pair of rows."""
+    """:func:`resection.single._sine` of each pair of rows."""
     c0 = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
     c1 = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
     c2 = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     return np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-
-
-def _unit_floats(v: list[float]) -> list[float]:
-    """v / |v|, pre-scaled by its largest component (no overflow or underflow); v ≠ 0."""
-    big = max(abs(t) for t in v)
-    v = [t / big for t in v]
-    norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) ** 0.5
-    return [t / norm for t in v]
-
-
-def _sine(a: list[float], b: list[float]) -> float:
-    """|a × b| for unit vectors a, b (the sine of their angle)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
-    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-    return (c0 * c0 + c1 * c1 + c2 * c2) ** 0.5
 
 
 def p3p(
@@ -1078,30 +1041,37 @@ def p3p(
         camera, image_points, camera_constant, principal_point
     )
     opts = resolve(options)
-    image = finite_array(image_points, "image_points", (3, 2))
-    objects = finite_array(object_points, "object_points", (3, 3))
-    z = finite_array(camera_constant, "camera_constant", ())
+    # plain floats throughout (resection.single): numpy's cost per call would dominate
+    image = single.floats(image_points, "image_points", (3, 2))
+    objects = single.floats(object_points, "object_points", (3, 3))
+    z = single.floats(camera_constant, "camera_constant", ())
     if z <= 0:
         raise ValueError("camera_constant: must be positive")
-    pp = finite_array(principal_point, "principal_point", (2,))
-    _check_distinct(image - pp, "image_points", "image", float(z))
-    _check_distinct(objects, "object_points", "object")
-    res = _solve_with(backend, (image - pp)[None], objects[None], z.reshape(1), opts)
-    res = _validation.screened(res, (image - pp)[None], objects[None], z.reshape(1), refuse=True)
-    _validation.warn_point_at_centre(
-        image - pp, objects, z, MIN_SCALE_RATIO, res.scales[0, res.valid[0]]
-    )
-    # for Pose.condition, computed when asked for: a private copy (finite_array may hand back
-    # the caller's own array, which the caller may overwrite before asking)
-    kept = objects.copy()
+    x0, y0 = single.floats(principal_point, "principal_point", (2,))
+    image = [[x - x0, y - y0] for x, y in image]  # eq. 1's reduced coordinates
+    im, obj, zs = np.array([image]), np.array([objects]), np.array([z])
+    # the refusals; in C where built (the same tests), and in floats for their message
+    if not compiled_refine.available() or compiled_refine.degenerate(im, obj, zs, PARALLEL)[0]:
+        single.check_distinct(image, "image_points", "image", z)
+        single.check_distinct(objects, "object_points", "object")
+    res = _solve_with(backend, im, obj, zs, opts)
+    m = int(np.count_nonzero(res.valid[0]))  # (valid solutions come first)
+    if m == 0 or not single.inside(res.rotation[0, :m], res.centre[0, :m], res.scales[0, :m]):
+        res = _validation.screened(res, im, obj, zs, refuse=True)
+        m = int(np.count_nonzero(res.valid[0]))
+    scales = res.scales[0, :m].tolist()
+    if compiled_refine.available():  # (the same tests in C)
+        flags = compiled_refine.points_at_centre(
+            im, obj, zs, MIN_SCALE_RATIO, res.scales[:, :m], res.valid[:, :m]
+        )
+        found = [k for k, flag in enumerate(flags[0].tolist()) if flag]
+    else:
+        found = single.points_at_centre_of(image, objects, z, MIN_SCALE_RATIO, scales)
+    single.warn_point_at_centre(found, MIN_SCALE_RATIO)
+    # for Pose.condition, computed when asked for: a private copy, read-only
+    kept = obj[0]
     kept.setflags(write=False)
     return [
-        Pose(
-            res.rotation[0, j].copy(),
-            res.centre[0, j].copy(),
-            tuple(float(v) for v in res.scales[0, j]),
-            (kept, float(z)),
-        )
-        for j in range(4)
-        if res.valid[0, j]
+        Pose(res.rotation[0, j].copy(), res.centre[0, j].copy(), tuple(scales[j]), (kept, z))
+        for j in range(m)
     ]
