@@ -164,7 +164,7 @@ def test_check_distinct_refuses_what_degenerate_flags(seed: int) -> None:
             rays = np.isfinite(image / z[:, None, None]).all(axis=(1, 2))
         assert np.array_equal(got[rays], numpy_flags[rays]), trial
         for n in np.flatnonzero(numpy_flags & ~rays & ~got):
-            with pytest.raises(ValueError, match="camera_constant: .* exceeds"):
+            with pytest.raises(ValueError, match=r"camera_constant: .* exceeds"):
                 resection.p3p(image[n], objects[n], z[n])
         refusals += int(got.sum())
     assert 0 < refusals < 40 * 25  # (both sides of the thresholds were met)
