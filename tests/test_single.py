@@ -170,6 +170,83 @@ def test_check_distinct_refuses_what_degenerate_flags(seed: int) -> None:
     assert 0 < refusals < 40 * 25  # (both sides of the thresholds were met)
 
 
+def _bisect(refused, lo: float, hi: float) -> float:
+    """The offset where ``refused`` changes, between lo (refused) and hi (not)."""
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if refused(mid) else (lo, mid)
+    return hi
+
+
+def _sweep(make, lo: float, hi: float, width: float, count: int = 150) -> list:
+    """Problems ``make(s)`` for offsets s dense around the threshold between lo and hi."""
+    edge = _bisect(lambda s: _refused(*make(s)), lo, hi)
+    return [make(edge * (1.0 + width * t)) for t in np.linspace(-1.0, 1.0, count)]
+
+
+def _threshold_problems(rng: np.random.Generator) -> list:
+    """Within 1e-4 (relative) of the collinearity threshold (sine 1e-12) and within 5 % of
+    PARALLEL, where the last bit of a square root decides."""
+    image = rng.uniform(-0.4, 0.4, (3, 2))
+    objects = rng.normal(size=(3, 3))
+    side, off = objects[1] - objects[0], rng.normal(size=3)
+    t = rng.uniform(-2.0, 2.0)
+
+    def collinear(s: float):
+        ob = objects.copy()
+        ob[2] = objects[0] + t * side + s * off
+        return image, ob, 1.0
+
+    def parallel(s: float):
+        im = image.copy()
+        im[2] = image[1] * (1.0 + s)
+        return im, objects, 1.0
+
+    return _sweep(collinear, 0.0, 1e-9, 1e-4) + _sweep(parallel, 0.0, 1e-12, 5e-2)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_refusals_agree_at_their_thresholds(seed: int) -> None:
+    cases = _threshold_problems(np.random.default_rng(seed))
+    image = np.array([c[0] for c in cases])
+    objects = np.array([c[1] for c in cases])
+    z = np.ones(len(cases))
+    got = np.array([_refused(*c) for c in cases])
+    assert 0 < got.sum() < len(cases)
+    assert np.array_equal(got, solver.degenerate(image, objects, z))
+    if c_export.compiler() is not None and compiled_refine.available():
+        assert np.array_equal(got, compiled_refine.degenerate(image, objects, z, solver.PARALLEL))
+
+
+def test_p3p_and_p3p_batch_agree_where_the_last_bit_of_a_square_root_decides() -> None:
+    # a sine of 1e-12 (the collinearity threshold) and a ray pair near PARALLEL by sqrt, just
+    # on the other side by pow(x, 0.5): neither refused by p3p, both solved by p3p_batch
+    image = np.array([[0.1, 0.2], [-0.3, 0.1], [0.2, -0.25]])
+    objects = np.array(
+        [
+            [-1.1247072788560215, -0.34954576890543376, 0.6000946333626396],
+            [-0.8407450754380514, -0.11917990482053273, -0.3306561580388119],
+            [-0.7204590494094797, -0.02159721955330529, -0.7249210023527721],
+        ]
+    )
+    rays = np.array(
+        [
+            [0.21945350500053226, 0.43461913313481076],
+            [0.21945350500053615, 0.43461913313481243],
+            [-0.2, 0.1],
+        ]
+    )
+    flat = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.3]])
+    for im, ob in ((image, objects), (rays, flat)):
+        assert not _refused(im, ob, 1.0)
+        for backend in ("auto", "numpy"):
+            poses = resection.p3p(im, ob, 1.0, backend=backend)
+            batch = resection.p3p_batch(im[None], ob[None], 1.0, backend=backend)
+            assert batch.count[0] == len(poses)
+            for j, pose in enumerate(poses):
+                assert pose.rotation.tobytes() == batch.rotation[0, j].tobytes()
+
+
 def _centre_problems(rng: np.random.Generator, n: int):
     """Views with point k = n mod 3 at λ_k = 10^e λ_max, e from -11 to -3 (both sides of
     MIN_SCALE_RATIO = 1e-7 and of the angle test's tolerance), at scales 1e-150 to 1e150;
@@ -216,8 +293,6 @@ def test_points_at_centre_refuses_wrong_buffers() -> None:
         module.at_centre(
             image, objects, z, 1e-7, scales[:, :3].copy(), valid * 1.0, np.empty((4, 3)), 4, 4
         )
-    with pytest.raises(ValueError, match="non-negative"):
-        module.at_centre(image, objects, z, 1e-7, scales, valid * 1.0, np.empty((4, 3)), -1, 4)
 
 
 def test_inside_is_the_final_guard_test() -> None:
@@ -298,3 +373,23 @@ def test_p3p_warns_of_a_point_at_the_centre_with_and_without_helpers(monkeypatch
         assert said == set(np.flatnonzero(flags[n]).tolist()), n
         assert all(w.filename == __file__ for w in caught)
     assert flags.any()
+
+
+@needs_helpers
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda ext, b: ext.at_centre(b(6), b(9), b(1), 1e-7, b(3), b(1), b(3), 1, 2**60 + 1),
+        lambda ext, b: ext.at_centre(b(12), b(18), b(2), 1e-7, b(6), b(2), b(6), 2**61 + 1, 1),
+        lambda ext, b: ext.degenerate(b(12), b(18), b(2), 1e-15, b(2), 2**61 + 1),
+        lambda ext, b: ext.spread(b(6), b(6), b(1), b(2), b(1), 2**62, 2**62, 1),
+        lambda ext, b: ext.triples(b(2), 1.0, b(3), b(3), 0.0, b(1), 2**61 + 1, 1),
+        lambda ext, b: ext.scores(b(9), b(3), b(2), b(3), 1.0, b(1), 2**60 + 1, 1),
+        lambda ext, b: ext.at_centre(b(6), b(9), b(1), 1e-7, b(3), b(1), b(3), -1, 1),
+    ],
+)
+def test_counts_that_overflow_a_buffer_size_are_refused(call) -> None:
+    # a size computed from the counts must not wrap around to the size of the buffers given
+    ext = compiled_refine.EXTENSION.state()[0]
+    with pytest.raises(ValueError, match="negative or too large"):
+        call(ext, lambda k: np.zeros(k))

@@ -214,10 +214,28 @@ static int gauss_newton(const Problem *pb, double r[9], double c[3], double *wor
     return RREF_NOT_CONVERGED;
 }
 
-/* A C-contiguous buffer of exactly `size` bytes (ValueError naming the argument otherwise). */
+/* a * b * c (a buffer's size in bytes from the caller's counts), or -1 where a count is
+ * negative or the product exceeds PY_SSIZE_T_MAX: get_buffer refuses it then, before any
+ * multiplication can wrap around to a size that some buffer has. */
+static Py_ssize_t product(Py_ssize_t a, Py_ssize_t b, Py_ssize_t c)
+{
+    if (a < 0 || b < 0 || c < 0) return -1;
+    if (b != 0 && a > PY_SSIZE_T_MAX / b) return -1;
+    a *= b;
+    if (c != 0 && a > PY_SSIZE_T_MAX / c) return -1;
+    return a * c;
+}
+
+/* A C-contiguous buffer of exactly `size` bytes (ValueError naming the argument otherwise;
+ * a negative size: the counts that gave it are out of range). */
 static int get_buffer(PyObject *obj, Py_buffer *view, const char *name, Py_ssize_t size,
                       int writable)
 {
+    if (size < 0) {
+        PyErr_Format(PyExc_ValueError,
+                     "%s: the counts given are negative or too large for any buffer", name);
+        return -1;
+    }
     if (PyObject_GetBuffer(obj, view, writable ? PyBUF_WRITABLE | PyBUF_ND : PyBUF_ND) < 0)
         return -1;
     if (view->len != size || !PyBuffer_IsContiguous(view, 'C')) {
@@ -264,7 +282,11 @@ static PyObject *refine(PyObject *self, PyObject *args)
                           &obj[4], &n, &pb.max_iterations, &pb.spread, &pb.angle_tol,
                           &pb.centre_tol, &pb.halvings))
         return NULL;
-    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 72, sizes[3] = 24, sizes[4] = 32 * n;
+    sizes[0] = product(16, n, 1);
+    sizes[1] = product(24, n, 1);
+    sizes[2] = 72;
+    sizes[3] = 24;
+    sizes[4] = product(32, n, 1);
     if (get_buffers(obj, view, names, sizes, 5, 2) < 0) return NULL;
     pb.n = n;
     pb.image = (const double *)view[0].buf;
@@ -327,8 +349,14 @@ static PyObject *statistics(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOdOOOOOOn", &obj[0], &obj[1], &z, &obj[2], &obj[3], &obj[4],
                           &obj[5], &obj[6], &obj[7], &n))
         return NULL;
-    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 72, sizes[3] = 24, sizes[4] = 48;
-    sizes[5] = 16 * n, sizes[6] = 8 * n, sizes[7] = 288;
+    sizes[0] = product(16, n, 1);
+    sizes[1] = product(24, n, 1);
+    sizes[2] = 72;
+    sizes[3] = 24;
+    sizes[4] = 48;
+    sizes[5] = product(16, n, 1);
+    sizes[6] = product(8, n, 1);
+    sizes[7] = 288;
     if (get_buffers(obj, view, names, sizes, 8, 5) < 0) return NULL;
     Py_BEGIN_ALLOW_THREADS
     cost = statistics_of(n, (const double *)view[0].buf, (const double *)view[1].buf, z,
@@ -449,7 +477,11 @@ static PyObject *scores(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOOdOnn", &obj[0], &obj[1], &obj[2], &obj[3], &z, &obj[4], &m,
                           &n))
         return NULL;
-    sizes[0] = 72 * m, sizes[1] = 24 * m, sizes[2] = 16 * n, sizes[3] = 24 * n, sizes[4] = 8 * m;
+    sizes[0] = product(72, m, 1);
+    sizes[1] = product(24, m, 1);
+    sizes[2] = product(16, n, 1);
+    sizes[3] = product(24, n, 1);
+    sizes[4] = product(8, m, 1);
     if (get_buffers(obj, view, names, sizes, 5, 4) < 0) return NULL;
     Py_BEGIN_ALLOW_THREADS
     mean_squared_errors(m, n, (const double *)view[0].buf, (const double *)view[1].buf,
@@ -537,8 +569,10 @@ static PyObject *spread(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOOOnnn", &obj[0], &obj[1], &obj[2], &obj[3], &obj[4], &nprob,
                           &n, &npick))
         return NULL;
-    sizes[0] = sizes[1] = 24 * nprob * n, sizes[2] = 8 * npick, sizes[3] = 8 * nprob * n;
-    sizes[4] = 8 * nprob;
+    sizes[0] = sizes[1] = product(24, nprob, n);
+    sizes[2] = product(8, npick, 1);
+    sizes[3] = product(8, nprob, n);
+    sizes[4] = product(8, nprob, 1);
     if (get_buffers(obj, view, names, sizes, 5, 3) < 0) return NULL;
     for (j = 0; j < npick; ++j) {
         const long long v = ((const long long *)view[2].buf)[j];
@@ -624,7 +658,11 @@ static PyObject *spread_terms(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "n: at least one point");
         return NULL;
     }
-    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 8 * n, sizes[3] = 40 * n, sizes[4] = 8 * n;
+    sizes[0] = product(16, n, 1);
+    sizes[1] = product(24, n, 1);
+    sizes[2] = product(8, n, 1);
+    sizes[3] = product(40, n, 1);
+    sizes[4] = product(8, n, 1);
     if (get_buffers(obj, view, names, sizes, 5, 2) < 0) return NULL;
     tangent = spread_terms_of(n, (const double *)view[0].buf, (const double *)view[1].buf, z,
                               (double *)view[2].buf, (double *)view[3].buf,
@@ -696,7 +734,10 @@ static PyObject *degenerate(PyObject *self, PyObject *args)
     (void)self;
     if (!PyArg_ParseTuple(args, "OOOdOn", &obj[0], &obj[1], &obj[2], &parallel, &obj[3], &nprob))
         return NULL;
-    sizes[0] = 48 * nprob, sizes[1] = 72 * nprob, sizes[2] = 8 * nprob, sizes[3] = 8 * nprob;
+    sizes[0] = product(48, nprob, 1);
+    sizes[1] = product(72, nprob, 1);
+    sizes[2] = product(8, nprob, 1);
+    sizes[3] = product(8, nprob, 1);
     if (get_buffers(obj, view, names, sizes, 4, 3) < 0) return NULL;
     for (q = 0; q < nprob; ++q)
         ((double *)view[3].buf)[q] =
@@ -788,12 +829,12 @@ static PyObject *at_centre(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOdOOOnn", &obj[0], &obj[1], &obj[2], &ratio, &obj[3],
                           &obj[4], &obj[5], &nprob, &m))
         return NULL;
-    if (nprob < 0 || m < 0) {
-        PyErr_SetString(PyExc_ValueError, "at_centre: N and m must be non-negative");
-        return NULL;
-    }
-    sizes[0] = 48 * nprob, sizes[1] = 72 * nprob, sizes[2] = 8 * nprob;
-    sizes[3] = 24 * m * nprob, sizes[4] = 8 * m * nprob, sizes[5] = 24 * nprob;
+    sizes[0] = product(48, nprob, 1);
+    sizes[1] = product(72, nprob, 1);
+    sizes[2] = product(8, nprob, 1);
+    sizes[3] = product(24, m, nprob);
+    sizes[4] = product(8, m, nprob);
+    sizes[5] = product(24, nprob, 1);
     if (get_buffers(obj, view, names, sizes, 6, 5) < 0) return NULL;
     for (q = 0; q < nprob; ++q)
         at_centre_one((const double *)view[0].buf + 6 * q, (const double *)view[1].buf + 9 * q,
@@ -849,7 +890,10 @@ static PyObject *triples(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OdOOdOnn", &obj[0], &z, &obj[1], &obj[2], &threshold, &obj[3],
                           &n, &m))
         return NULL;
-    sizes[0] = 16 * n, sizes[1] = 24 * n, sizes[2] = 24 * m, sizes[3] = 8 * m;
+    sizes[0] = product(16, n, 1);
+    sizes[1] = product(24, n, 1);
+    sizes[2] = product(24, m, 1);
+    sizes[3] = product(8, m, 1);
     if (get_buffers(obj, view, names, sizes, 4, 3) < 0) return NULL;
     for (j = 0; j < 3 * m; ++j) {
         const long long v = ((const long long *)view[2].buf)[j];

@@ -68,7 +68,9 @@ def _unit(v: list[float]) -> list[float]:
     """v / |v|, pre-scaled by its largest component (no overflow or underflow); v ≠ 0."""
     big = max(abs(v[0]), abs(v[1]), abs(v[2]))
     v0, v1, v2 = v[0] / big, v[1] / big, v[2] / big
-    norm = (v0 * v0 + v1 * v1 + v2 * v2) ** 0.5
+    # math.sqrt, as numpy and C: x ** 0.5 (libm's pow) differs from it in the last bit
+    # for about one value in a thousand, enough to move a test at its threshold
+    norm = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     return [v0 / norm, v1 / norm, v2 / norm]
 
 
@@ -77,7 +79,7 @@ def _sine(a: list[float], b: list[float]) -> float:
     a0, a1, a2 = a
     b0, b1, b2 = b
     c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-    return (c0 * c0 + c1 * c1 + c2 * c2) ** 0.5
+    return math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
 
 
 def check_distinct(points: list, name: str, what: str, z: float = 1.0) -> None:
