@@ -11,8 +11,8 @@ import resection
 from resection import cli as cli_module
 from resection import compiled, solver
 
-# the submodule (the package attribute ``resection.resect`` is the function)
-resect_module = importlib.import_module("resection.resect")
+# the module of resection.resect (the n-point resection)
+resect_module = importlib.import_module("resection.n_point")
 
 
 @pytest.fixture(params=["compiled", "numpy"])

@@ -18,7 +18,7 @@ from resection import _validation, c_export, compiled_refine, resect, rotations
 from resection.bench_resect import CAMERA, synthetic_view
 from resection.camera import solver_input
 
-resect_module = importlib.import_module("resection.resect")
+resect_module = importlib.import_module("resection.n_point")
 
 needs_backend = pytest.mark.skipif(
     c_export.compiler() is None,

@@ -12,7 +12,7 @@ import pytest
 import resection
 from resection import Camera
 from resection.bench_resect import synthetic_view
-from resection.resect import CHUNK, _ransac_search, required_draws
+from resection.n_point import CHUNK, _ransac_search, required_draws
 
 CAM = Camera(1000.0, 1000.0, 640.0, 480.0, y_axis="down")
 K = np.array([[1000.0, 0, 640.0], [0, 1000.0, 480.0], [0, 0, 1]])

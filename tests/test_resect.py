@@ -17,7 +17,7 @@ from helpers import load_textbook
 from derivations.configurations import rational_configuration
 from resection import Pose, resect, resect_classical, rotations
 from resection.classical import image_residuals, reproject
-from resection.resect import refine, triple_scores
+from resection.n_point import refine, triple_scores
 from resection.studies import opencv_resection, textbook_approximations
 
 Z = 150.0
@@ -148,7 +148,7 @@ def test_planar_control_and_many_points(n: int) -> None:
 
 
 def test_random_triples_have_distinct_indices() -> None:
-    from resection.resect import _random_triples
+    from resection.n_point import _random_triples
 
     t = _random_triples(5, 1000, np.random.default_rng(0))
     assert t.shape == (1000, 3)
@@ -379,7 +379,7 @@ def test_iteration_count_does_not_depend_on_the_last_bits_of_the_start(seed: int
 
 @pytest.mark.parametrize("seed", range(40))
 def test_largest_scores_are_the_stable_sort_prefix(seed: int) -> None:
-    from resection.resect import _largest
+    from resection.n_point import _largest
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 60))

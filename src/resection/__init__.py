@@ -40,7 +40,7 @@ __all__ += [
 ]
 __all__ += ["P3PBatch", "P3POptions", "Pose", "p3p", "p3p_batch", "resolve_backend"]
 from resection.classical import Resection, resect_classical  # noqa: E402
-from resection.resect import resect  # noqa: E402  (n-point resection)
+from resection.n_point import resect  # noqa: E402  (n-point resection)
 
 __all__ += ["Resection", "resect", "resect_classical"]
 from resection.camera import Camera  # noqa: E402  (pixel intrinsics, distortion)

@@ -30,8 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from resection.camera import Camera
+from resection.n_point import resect
 from resection.pose import Pose
-from resection.resect import resect
 from resection.rotations import axis_angle_to_matrix
 
 Array = NDArray[np.float64]

@@ -24,7 +24,7 @@ Statistics of every result: residuals v = observed − computed (n, 2), σ0 = �
 and the covariance σ0² (AᵀA)⁻¹ of (X0, Y0, Z0, ω, φ, κ) (angles in radians), A at the
 solution (``None`` when 2n − 6 = 0).
 
-Every residual of :mod:`resection.resect` (its refinement and the reported statistics) and the
+Every residual of :mod:`resection.n_point` (its refinement and the reported statistics) and the
 statistics of every result are :func:`image_residuals`, i.e. the projection :func:`reproject`
 of eq. 1; the generated kernel supplies the design matrices, and :func:`resect_classical`
 iterates on the kernel's own computed coordinates (the textbook linearisation).

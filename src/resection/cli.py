@@ -64,8 +64,8 @@ from typing import BinaryIO, TextIO
 import numpy as np
 
 from resection import cli_model, rotations
+from resection.n_point import resect
 from resection.pose import Pose
-from resection.resect import resect
 from resection.solver import p3p
 
 EXIT_OK = 0

@@ -3,7 +3,7 @@
 Reads a model (:mod:`resection.formats`), resects every image with at least four
 correspondences by :func:`resection.resect` with RANSAC (``--threshold`` in the image units
 of eq. 1 — pixels for COLMAP and Bundler, the unit of the camera constant for ω-φ-κ lists;
-default :data:`resection.resect.THRESHOLD` × camera constant, 1 mrad of view angle) and
+default :data:`resection.n_point.THRESHOLD` × camera constant, 1 mrad of view angle) and
 reports, per image, the points, the inliers, σ0, and the differences from the file's pose:
 the distance between the projection centres (object units) and the angle of R_fileᵀ R
 (degrees).
@@ -23,7 +23,7 @@ from typing import TextIO
 import numpy as np
 
 from resection.formats import FORMATS, ImageData, read_model
-from resection.resect import resect
+from resection.n_point import resect
 
 EXIT_OK, EXIT_SOME_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 

@@ -7,7 +7,7 @@ their design matrix, and R_X(ω) R_Y(φ) R_Z(κ)). As :mod:`resection.compiled`,
 embedded SHA-256 is not that of the header installed next to this module is refused with a
 ``RuntimeWarning``: :func:`available` is then ``False`` and :func:`reason` says why.
 
-The numpy functions :func:`resection.resect.refine` (with ``backend="numpy"``) and
+The numpy functions :func:`resection.n_point.refine` (with ``backend="numpy"``) and
 :func:`resection.classical.precision` are the reference; :func:`refine` and
 :func:`statistics` return ``None`` where the C path hands over to them (normal equations that
 over- or underflow or are singular: the SVD route).
@@ -56,7 +56,7 @@ def refine(
     tolerances: tuple[float, float],
     halvings: int,
 ) -> tuple[Array, Array, int, bool] | None:
-    """Gauss–Newton from (R, X0) by the rule of :func:`resection.resect.refine`: (R, X0,
+    """Gauss–Newton from (R, X0) by the rule of :func:`resection.n_point.refine`: (R, X0,
     iterations, converged), or ``None`` where the numpy refinement must run instead.
     ``tolerances`` = (angle, centre); the module must be :func:`available`."""
     module = EXTENSION.state()[0]

@@ -17,8 +17,8 @@ import numpy as np
 from resection import rotations
 from resection._generated.classical import collinearity
 from resection.classical import resect_classical
+from resection.n_point import resect
 from resection.pose import Pose
-from resection.resect import resect
 from resection.solver import p3p, p3p_batch
 
 #: Synthetic near-vertical aerial photograph: camera constant (mm), half image format (mm),
