@@ -117,3 +117,19 @@ def solve_batch(
         module.solve(*arrays)
     valid = _SLOTS < count[:, None]
     return (rotation, centre, valid, lam) if scales else (rotation, centre, valid)
+
+
+def solve_one(
+    image: Array, objects: Array, z: Array
+) -> tuple[Array, Array, NDArray[np.bool_], Array]:
+    """:func:`solve_batch` with ``scales=True`` of one checked problem: ``image`` (1, 3, 2),
+    ``objects`` (1, 3, 3) and ``z`` (1,), C-contiguous float64, reduced (as
+    :func:`resection.p3p` builds them); without the argument handling that a single call
+    would mostly be."""
+    module, why = EXTENSION.state()
+    if module is None:
+        raise RuntimeError(f"compiled backend not available: {why}")
+    rotation, centre, lam = np.empty((1, 4, 3, 3)), np.empty((1, 4, 3)), np.empty((1, 4, 3))
+    count = np.empty(1, dtype=np.intc)
+    module.solve(image, objects, z, rotation, centre, count, lam)  # (checks the buffers)
+    return rotation, centre, _SLOTS < count[:, None], lam

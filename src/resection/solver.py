@@ -1054,7 +1054,11 @@ def p3p(
     if not compiled_refine.available() or compiled_refine.degenerate(im, obj, zs, PARALLEL)[0]:
         single.check_distinct(image, "image_points", "image", z)
         single.check_distinct(objects, "object_points", "object")
-    res = _solve_with(backend, im, obj, zs, opts)
+    if resolve_backend(backend, options=opts) == "compiled":
+        rotation, centre, valid, scales = compiled.solve_one(im, obj, zs)
+        res = P3PBatch(rotation, centre, scales, valid)
+    else:
+        res = _solve(im, obj, zs, opts)
     m = int(np.count_nonzero(res.valid[0]))  # (valid solutions come first)
     if m == 0 or not single.inside(res.rotation[0, :m], res.centre[0, :m], res.scales[0, :m]):
         res = _validation.screened(res, im, obj, zs, refuse=True)
