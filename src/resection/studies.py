@@ -14,9 +14,15 @@ import time
 
 import numpy as np
 
-from resection import rotations
+from resection import reproducible
 from resection._generated.classical import collinearity
-from resection.classical import resect_classical
+from resection.classical import (
+    ANGLE_TOLERANCE,
+    CENTRE_TOLERANCE,
+    DIVERGENCE,
+    MAX_ITERATIONS,
+    resect_classical,
+)
 from resection.n_point import resect
 from resection.pose import Pose
 from resection.solver import p3p, p3p_batch
@@ -30,16 +36,17 @@ def aerial_scene(rng, tilt_deg: float = 3.0, **overrides):
     """(image (n, 2) mm, objects (n, 3) m, R, X0) of a random near-vertical photograph.
 
     ω, φ uniform in ±``tilt_deg``, κ uniform in (−180°, 180°]; image points uniform over the
-    format, ground heights uniform in ±relief/2; object points from eq. 1 forward.
+    format, ground heights uniform in ±relief/2; object points from eq. 1 forward. Built in
+    :mod:`resection.reproducible` arithmetic: the same bits on every CPU.
     """
     p = {**AERIAL, **overrides}
     n, z = int(p["n"]), p["z"]
     tilt = np.radians(tilt_deg)
     opk = np.array([rng.uniform(-tilt, tilt), rng.uniform(-tilt, tilt), rng.uniform(-np.pi, np.pi)])
-    rot = rotations.opk_to_matrix(opk)
+    rot = reproducible.opk_to_matrix(*opk)
     centre = np.array([rng.uniform(-1e3, 1e3), rng.uniform(-1e3, 1e3), p["height"]])
     image = rng.uniform(-p["half_format"], p["half_format"], (n, 2))
-    rays = np.c_[image, np.full(n, -z)] @ rot.T
+    rays = reproducible.matmul(np.c_[image, np.full(n, -z)], rot.T)
     heights = rng.uniform(-p["relief"] / 2, p["relief"] / 2, n)
     lam = (heights - centre[2]) / rays[:, 2]  # intersect each ray with its ground height
     objects = centre + lam[:, None] * rays
@@ -75,32 +82,39 @@ def convergence_basin(errors_deg, trials: int, seed: int = 0, centre_error: floa
     For each error e (degrees) and trial: a random photograph (:func:`aerial_scene`, noise
     free), initial rotation R_true · (rotation by e about a random axis), initial centre the
     true one moved by ``centre_error`` × flying height in a random direction. Success: the
-    classical method reports convergence *and* lands within 1e-6° and 1e-6 m of the truth.
-    Returns dict with ``converged`` (fraction), ``wrong`` (fraction reporting convergence to
-    another pose), ``iterations`` (mean over successes, NaN if none), per error.
+    classical method (:func:`classical_batch`) reports convergence *and* lands within 1e-6° and
+    1e-6 m of the truth. Returns dict with ``converged`` (fraction), ``wrong`` (fraction
+    reporting convergence to another pose), ``iterations`` (mean over successes, NaN if none),
+    per error.
+
+    Near the edge of the basin, where starts converge or not in a fractal pattern, one bit of
+    one iterate decides a trial, so everything here runs in :mod:`resection.reproducible`
+    arithmetic: the fractions are the same on every CPU.
     """
     rng = np.random.default_rng(seed)
+    z = AERIAL["z"]
+    # ‖R − R_true‖_F = 2√2 sin(θ/2) for the angle θ between them
+    rotation_tolerance = 2.0 * np.sqrt(2.0) * reproducible.sincos(np.radians(1e-6) / 2)[0]
     out = {"converged": [], "wrong": [], "iterations": []}
     for e in errors_deg:
-        ok, wrong, its = 0, 0, []
-        for _ in range(trials):
-            image, objects, rot, centre = aerial_scene(rng)
-            axis = rng.normal(size=3)
-            start_r = rot @ rotations.axis_angle_to_matrix(axis, np.radians(e))
-            d = rng.normal(size=3)
-            start_c = centre + centre_error * AERIAL["height"] * d / np.linalg.norm(d)
-            res = resect_classical(
-                image, objects, AERIAL["z"], start_c, rotations.matrix_to_opk(start_r)
-            )
-            ang, dist = pose_error(res.rotation, res.centre, rot, centre)
-            if res.converged and ang < 1e-6 and dist < 1e-6:
-                ok += 1
-                its.append(res.iterations)
-            elif res.converged:
-                wrong += 1
-        out["converged"].append(ok / trials)
-        out["wrong"].append(wrong / trials)
-        out["iterations"].append(float(np.mean(its)) if its else float("nan"))
+        scenes = [aerial_scene(rng) for _ in range(trials)]
+        image, objects, rot, centre = (np.array([s[k] for s in scenes]) for k in range(4))
+        turn = reproducible.axis_angle_to_matrix(
+            reproducible.random_directions(rng, trials), np.radians(e)
+        )
+        start_opk = reproducible.matrix_to_opk(reproducible.matmul(rot, turn))
+        offset = centre_error * AERIAL["height"] * reproducible.random_directions(rng, trials)
+        end_centre, end_opk, converged, iterations = classical_batch(
+            image, objects, z, centre + offset, start_opk
+        )
+        end_rot = reproducible.opk_to_matrix(*end_opk.T)
+        close = (reproducible.norm((end_rot - rot).reshape(trials, 9)) < rotation_tolerance) & (
+            reproducible.norm(end_centre - centre) < 1e-6
+        )
+        out["converged"].append(np.count_nonzero(converged & close) / trials)
+        out["wrong"].append(np.count_nonzero(converged & ~close) / trials)
+        its = iterations[converged & close]
+        out["iterations"].append(float(np.mean(its)) if its.size else float("nan"))
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -223,45 +237,74 @@ def opencv_resection(image, objects, z: float, guess=None):
     return Pose(pose.rotation, pose.centre + origin)
 
 
-def classical_batch(image, objects, z: float, centre, opk, max_iterations: int = 50):
-    """The classical iteration for N photographs at once (study of throughput, §6 "faster").
+def classical_batch(image, objects, z: float, centre, opk, max_iterations: int = MAX_ITERATIONS):
+    """The classical iteration for N photographs at once (§6: its basin and its throughput).
 
     ``image`` (N, n, 2), ``objects`` (N, n, 3), ``centre`` and ``opk`` (N, 3) approximate
-    values. Same kernel and stopping rule as :func:`resection.resect_classical` (corrections
-    ≤ 1e-10 rad and 1e-10 × object spread), applied per photograph; photographs that stopped
-    are no longer updated. Returns (centre, opk, converged, iterations) arrays.
+    values. The kernel and stopping rule of :func:`resection.resect_classical`, applied per
+    photograph: converged when the corrections are ≤ 1e-10 rad and ≤ 1e-10 × the object spread;
+    not converged when ``max_iterations`` steps pass, a step is not finite, the centre runs
+    away (farther than :data:`~resection.classical.DIVERGENCE` × the spread from the object
+    centroid) or the last pose has a point behind the camera. Photographs that stopped are no
+    longer updated. The normal equations are solved column-equilibrated, the textbook way, in
+    :mod:`resection.reproducible` arithmetic, so that every iterate has the same bits on every
+    CPU. Returns (centre, opk, converged, iterations) arrays.
     """
     centre, opk = np.array(centre, dtype=float), np.array(opk, dtype=float)
     n_prob = image.shape[0]
-    spread = np.sqrt(np.mean(np.sum((objects - objects.mean(axis=1, keepdims=True)) ** 2, -1), 1))
+    centroid = _mean_over_points(objects)
+    spread = np.sqrt(_mean_over_points(reproducible.norm(objects - centroid[:, None, :]) ** 2))
     active = np.ones(n_prob, dtype=bool)
+    converged = np.zeros(n_prob, dtype=bool)
     iterations = np.zeros(n_prob, dtype=int)
     for _ in range(max_iterations):
-        c, s = np.cos(opk), np.sin(opk)
-        d = objects - centre[:, None, :]  # the kernel's reduced coordinates X − X0
-        out = collinearity(
-            d[..., 0], d[..., 1], d[..., 2], z,
-            *(c[:, k, None] for k in range(3)), *(s[:, k, None] for k in range(3)),
-        )  # fmt: skip
-        jac = np.stack([np.broadcast_to(v, d.shape[:2]) for v in out[3:]], axis=-1)
-        a = np.concatenate([jac[:, :, :6], jac[:, :, 6:]], axis=1)  # rows x1..xn, y1..yn
-        rhs = np.concatenate([image[..., 0] - out[0], image[..., 1] - out[1]], axis=1)
-        norm = np.einsum("pri,prj->pij", a, a)
-        vec = np.einsum("pri,pr->pi", a, rhs)
-        with np.errstate(all="ignore"):
-            step = np.linalg.solve(norm, vec[..., None])[..., 0]
+        xy, jac, _ = _collinearity_batch(objects, centre, opk, z)
+        rhs = (image - xy).transpose(0, 2, 1).reshape(n_prob, -1)  # x₁…xₙ, y₁…yₙ as the rows
+        step = reproducible.solve_least_squares(jac, rhs)
         ok = active & np.all(np.isfinite(step), axis=1)
         centre[ok] += step[ok, :3]
         opk[ok] += step[ok, 3:]
         iterations[ok] += 1
-        small = (np.max(np.abs(step[:, 3:]), axis=1) <= 1e-10) & (
-            np.linalg.norm(step[:, :3], axis=1) <= 1e-10 * spread
+        away = reproducible.norm(centre - centroid) > DIVERGENCE * spread
+        small = (np.max(np.abs(step[:, 3:]), axis=1) <= ANGLE_TOLERANCE) & (
+            reproducible.norm(step[:, :3]) <= CENTRE_TOLERANCE * spread
         )
-        active &= ok & ~small
+        converged |= ok & ~away & small
+        active &= ok & ~away & ~small
         if not active.any():
             break
-    converged = ~active & (iterations < max_iterations)
+    _, _, lam = _collinearity_batch(objects, centre, opk, z)
+    converged &= np.all(lam > 0, axis=1)
     return centre, opk, converged, iterations
+
+
+def _mean_over_points(values):
+    """Mean over axis 1 of (N, n, ...) values, summed in point order."""
+    total = values[:, 0]
+    for k in range(1, values.shape[1]):
+        total = total + values[:, k]
+    return total / values.shape[1]
+
+
+def _collinearity_batch(objects, centre, opk, z: float):
+    """Computed image coordinates (N, n, 2), design matrix (N, 2n, 6) with rows x₁…xₙ,
+    y₁…yₙ, and scale factors λ (N, n) at N poses: the generated kernel of
+    :func:`resection.classical.collinearity`, its sines and cosines reproducible."""
+    s, c = reproducible.sincos(opk)
+    d = objects - centre[:, None, :]  # the kernel's reduced coordinates X − X0
+    with np.errstate(all="ignore"):
+        out = collinearity(
+            d[..., 0], d[..., 1], d[..., 2], z,
+            *(c[:, k, None] for k in range(3)), *(s[:, k, None] for k in range(3)),
+        )  # fmt: skip
+    shape = d.shape[:2]
+    jac = np.stack([np.broadcast_to(v, shape) for v in out[3:]], axis=-1)
+    xy = np.stack([np.broadcast_to(out[0], shape), np.broadcast_to(out[1], shape)], axis=-1)
+    return (
+        xy,
+        np.concatenate([jac[:, :, :6], jac[:, :, 6:]], axis=1),
+        np.broadcast_to(out[2], shape),
+    )
 
 
 def batch_timings(count: int, seed: int = 4, repeat: int = 3) -> dict[str, float]:
