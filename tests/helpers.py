@@ -6,15 +6,95 @@ not import from here; what they share with the tests lives in ``derivations``.
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import os
+import shutil
+import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import NoReturn
 
 import numpy as np
+import pytest
 
-from resection import rotations
+from resection import c_export, compiled, compiled_refine, rotations
 
 DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).resolve().parent.parent
+#: The paper beside the repository (the developers' and CI's layout: ../shared/paper).
+PAPER = ROOT.parent / "shared" / "paper" / "000_f207845406cde245.txt"
+
+# --- tools the suite uses --------------------------------------------------------------------
+#: Under CI=true a missing tool fails the tests that need it: CI installs every one (.ci/run),
+#: so a skip there would hide a broken install. Elsewhere they skip, saying what to install.
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+def _lint_imports() -> str | None:
+    beside = Path(sys.executable).with_name("lint-imports")
+    return str(beside) if beside.exists() else shutil.which("lint-imports")
+
+
+def _importable(name: str) -> Callable[[], bool]:
+    return lambda: importlib.util.find_spec(name) is not None
+
+
+#: name → (is it here?, what it is and how to install it)
+TOOLS: dict[str, tuple[Callable[[], object], str]] = {
+    "compiler": (c_export.compiler, "a C compiler (cc, or set CC): apt-get install gcc"),
+    "compiled": (
+        compiled.available,
+        "the compiled P3P extension: reinstall with a C compiler present (pip install -e .)",
+    ),
+    "refine_helpers": (
+        compiled_refine.available,
+        "the compiled helper extension: reinstall with a C compiler present (pip install -e .)",
+    ),
+    "c++": (
+        lambda: shutil.which(os.environ.get("CXX", "c++")),
+        "a C++ compiler (c++, or set CXX): apt-get install g++",
+    ),
+    "poselib": (_importable("poselib"), "PoseLib: pip install poselib (pinned in environment.txt)"),
+    "cv2": (
+        _importable("cv2"),
+        "OpenCV: pip install opencv-python-headless (pinned in environment.txt)",
+    ),
+    "lint-imports": (_lint_imports, "import-linter: pip install import-linter"),
+    "singular": (lambda: shutil.which("Singular"), "Singular: apt-get install singular"),
+    "chromium": (
+        lambda: shutil.which("chromium") or shutil.which("chromium-browser"),
+        "Debian's chromium: apt-get install chromium",
+    ),
+    "paper": (PAPER.is_file, f"the paper {PAPER.name} in ../shared/paper beside the repository"),
+}
+
+
+def examples(n: int) -> int:
+    """Hypothesis examples for a test that wants ``n`` under the ``ci`` profile: scaled by the
+    loaded profile's ``max_examples`` / 100 (conftest: ``ci`` 100, ``dev`` 25), at least 10."""
+    from hypothesis import settings
+
+    return max(10, round(n * settings().max_examples / 100))
+
+
+def absent(what: str) -> NoReturn:
+    """End the current test because ``what`` (a sentence saying what is missing and how to
+    install it) is not here: a skip, or under CI=true a failure."""
+    if IN_CI:
+        pytest.fail(f"CI=true and {what} is missing", pytrace=False)
+    pytest.skip(f"{what} is missing")
+
+
+def require(*tools: str) -> None:
+    """:func:`absent` for the first of ``tools`` (names of :data:`TOOLS`) that is not here.
+    Tests take ``@pytest.mark.needs("name", …)`` (conftest calls this before the test) or
+    call it where only one branch needs the tool."""
+    for name in tools:
+        present, what = TOOLS[name]
+        if not present():
+            absent(what)
 
 
 def load_textbook(name: str) -> tuple[dict, np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
-from helpers import BACKWARD_CASES, HALF_TURNS, reprojection_angles, rotated_problem
+from helpers import BACKWARD_CASES, HALF_TURNS, reprojection_angles, require, rotated_problem
 
 import resection
 from derivations import alignment
@@ -28,10 +28,12 @@ def test_rotations_preserve_cross_products() -> None:
     assert alignment.cross_product_check()
 
 
+@pytest.mark.slow
 def test_alignment_reproduces_the_model_exactly() -> None:
     assert alignment.model_check(samples=6, seed=3)
 
 
+@pytest.mark.slow
 def test_model_check_rejects_a_wrong_formula(monkeypatch: pytest.MonkeyPatch) -> None:
     # R = sum_k d_k m_k^T (the transpose: Rᵀ in place of R) must fail the exact check
     wrong = alignment.rotation().T
@@ -67,6 +69,7 @@ def test_generated_kernels_return_the_rotation_and_centre(seed: int) -> None:
     assert np.abs(x0 - centre).max() < 1e-13
 
 
+@pytest.mark.slow
 def test_kernel_inputs_are_the_derivation_symbols() -> None:
     from derivations import codegen
 
@@ -148,7 +151,7 @@ def test_near_camera_points_are_reproduced(backend: str) -> None:
     pose reproduces the object points through eq. 1 (with its own λ) to 1e-12 of the object's
     size — the bound the orthogonality test gives the aligned rotation."""
     if backend == "compiled" and not resection.compiled.available():
-        pytest.skip(f"compiled backend not available: {resection.compiled.reason()}")
+        require("compiled")
     rng = np.random.default_rng(1)
     for _ in range(150):
         ax = rng.normal(size=3)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import examples, require
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_point_order import DETERMINED, ORDERS, SETTINGS, _same, clustered, condition, resolution
@@ -62,19 +63,20 @@ def _agree_in_order(image, objects, z) -> None:
 
 @pytest.fixture(autouse=True)
 def _compiled() -> None:
-    if resection.resolve_backend("auto") != "compiled":
-        pytest.skip("the compiled solver is not built here")
+    require("compiled")
 
 
-@settings(SETTINGS, max_examples=150)
+@settings(SETTINGS, max_examples=examples(150))
 @given(clustered_depths())
+@pytest.mark.slow
 def test_backends_agree_on_clustered_depths_at_map_offsets(problem) -> None:
     _agree(problem)
 
 
 @pytest.mark.parametrize("kind", ["close", "far", "flat_map"])
+@pytest.mark.slow
 def test_backends_agree_on_clustered_configurations(kind: str) -> None:
-    @settings(SETTINGS, max_examples=40)
+    @settings(SETTINGS, max_examples=examples(40))
     @given(clustered(kind))
     def run(problem) -> None:
         _agree(problem)

@@ -18,7 +18,7 @@ from resection.bench import native
 
 ROOT = Path(__file__).resolve().parent.parent
 
-pytestmark = pytest.mark.skipif(c_export.compiler() is None, reason="no C compiler (set CC)")
+pytestmark = pytest.mark.needs("compiler")
 
 
 def test_harness_compiles_without_a_warning(tmp_path: Path) -> None:
@@ -33,6 +33,7 @@ def test_harness_compiles_without_a_warning(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("batch", [False, True])
+@pytest.mark.slow
 def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path, batch: bool) -> None:
     # both protocols in one set: one build of each program (batch: resection_p3p_batch)
     sets = [bench.PROTOCOLS[p](300, np.random.default_rng(11)) for p in sorted(bench.PROTOCOLS)]
@@ -49,6 +50,7 @@ def test_c_loop_returns_what_the_c_export_returns(tmp_path: Path, batch: bool) -
 
 
 @pytest.mark.parametrize("suffix", sorted(bench.runner.VECTOR_FLAGS))
+@pytest.mark.slow
 def test_vector_builds_round_as_the_portable_one(suffix: str) -> None:
     """The rows built with wider vectors (AVX2 with FMA, -march=native) give the portable
     build's solutions bit for bit: ISO C contracts no a*b + c, and the lanes only change

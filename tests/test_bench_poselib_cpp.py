@@ -8,31 +8,30 @@ carry the row and the same-run ratio "C export / PoseLib C++"."""
 from __future__ import annotations
 
 import ctypes
-import os
 import re
-import shutil
 
 import numpy as np
 import pytest
+from helpers import absent
 
 from resection import bench
 
-poselib = pytest.importorskip("poselib", reason="poselib is not installed")
+try:
+    import poselib
+except ImportError:  # the tests are marked: they skip, or fail under CI=true
+    poselib = None
+pytestmark = pytest.mark.needs("poselib", "c++")
 
 
-def _why_not() -> str | None:
-    if shutil.which(os.environ.get("CXX", "c++")) is None:
-        return "no C++ compiler (set CXX or install c++) to build the PoseLib harness"
+@pytest.fixture(autouse=True)
+def _exported() -> None:
+    """The symbol the harness calls (the pinned wheel exports it)."""
     if not hasattr(ctypes.CDLL(poselib._core.__file__), bench.POSELIB_P3P_SYMBOL):
-        return f"this poselib wheel does not export {bench.POSELIB_P3P_SYMBOL}"
-    return None
-
-
-_REASON = _why_not()
-pytestmark = pytest.mark.skipif(_REASON is not None, reason=str(_REASON))
+        absent(f"a poselib wheel that exports {bench.POSELIB_P3P_SYMBOL}")
 
 
 @pytest.mark.parametrize("protocol", sorted(bench.PROTOCOLS))
+@pytest.mark.slow
 def test_cpp_loop_returns_exactly_the_python_bindings_solutions(protocol: str) -> None:
     prob = bench.PROTOCOLS[protocol](3000, np.random.default_rng(5))
     x, objects = prob.bearings(), prob.objects
@@ -53,6 +52,7 @@ def test_bad_shapes_raise_value_error() -> None:
         bench.poselib_p3p_cpp(np.zeros((2, 3, 3)), np.zeros((2, 3, 2)))
 
 
+@pytest.mark.slow
 def test_benchmark_row_scores_like_the_python_binding_and_gives_the_ratio() -> None:
     rows = bench.run(1500, "poselib", 0, single=5)
     by = {r["solver"]: r for r in rows}
@@ -67,6 +67,7 @@ def test_benchmark_row_scores_like_the_python_binding_and_gives_the_ratio() -> N
     assert float(m.group(1)) == pytest.approx(ratio, abs=0.006)
 
 
+@pytest.mark.slow
 def test_unavailable_solver_is_reported_not_fatal() -> None:
     def missing(prob: bench.Problems) -> tuple[bench.Solutions, float]:
         raise bench.SolverUnavailable("no such thing here")

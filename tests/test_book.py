@@ -19,6 +19,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
+from helpers import require
 
 from derivations.verdicts import registry
 
@@ -77,6 +78,7 @@ def book() -> Path:
     return HTML
 
 
+@pytest.mark.slow
 def test_build_fails_on_a_missing_page_link_or_figure(tmp_path: Path) -> None:
     """With the book's own configuration, a page left out of the table of contents, a broken
     cross-link and a missing figure each stop the build."""
@@ -104,6 +106,7 @@ def _sources() -> list[Path]:
     )
 
 
+@pytest.mark.slow
 def test_every_notebook_and_page_is_in_the_book(book: Path) -> None:
     missing = [p.name for p in _sources() if not (book / f"{p.stem}.html").is_file()]
     assert not missing, f"sources without a page in the book: {missing}"
@@ -114,6 +117,7 @@ def test_pages_show_no_nbval_marker(book: Path) -> None:
     assert not shown, f"nbval markers visible on {shown}"
 
 
+@pytest.mark.slow
 def test_errata_page_says_what_the_registry_says(book: Path) -> None:
     """Every erratum of the verdict registry (what ``python -m derivations --json`` prints) has
     its section on the errata page, and no equation that holds is listed there."""
@@ -220,8 +224,7 @@ PAGE_REPORT = """async () => {
 
 @pytest.fixture(scope="module")
 def browser(book: Path):
-    if CHROMIUM is None:
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
+    require("chromium")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
@@ -294,6 +297,7 @@ def _problems(report: dict, anchors: dict[Path, set[str]]) -> list[str]:
     return found
 
 
+@pytest.mark.slow
 def test_every_page_renders_offline(book: Path, browser) -> None:
     problems: dict[str, list[str]] = {}
     anchors: dict[Path, set[str]] = {}

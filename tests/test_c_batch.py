@@ -15,13 +15,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import absent
 
 from resection import c_export
 from resection.bench import aerial_protocol, poselib_protocol
 
-pytestmark = pytest.mark.skipif(
-    c_export.compiler() is None, reason="no C compiler (cc or $CC) on this machine"
-)
+pytestmark = pytest.mark.needs("compiler")
 
 #: Reads n and n records of 16 doubles (image, object, camera constant); writes, for
 #: resection_p3p_batch_scales, resection_p3p_batch and resection_p3p_scales per problem: the
@@ -214,6 +213,7 @@ def strict(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.parametrize(("protocol", "seed"), [(poselib_protocol, 41), (aerial_protocol, 42)])
+@pytest.mark.slow
 def test_batch_gives_the_solutions_of_the_single_solver(strict: Path, protocol, seed) -> None:
     prob = protocol(100_000, np.random.default_rng(seed))
     batch, single = _run(strict, prob.image, prob.objects, prob.camera_constant)
@@ -227,6 +227,7 @@ def test_batch_on_hostile_inputs(strict: Path) -> None:
     assert (single["count"] == 0).sum() > 200 and (single["count"] > 0).sum() > 30
 
 
+@pytest.mark.slow
 def test_batch_near_double_roots(strict: Path) -> None:
     """Near-double roots (the quartic's near-real pairs, twin roots, the fallback factor of
     equal depths) go through the lanes' preparation and, where a lane cannot finish, the
@@ -252,10 +253,11 @@ def _sanitizers_available(directory: Path, flags: tuple[str, ...]) -> bool:
     return subprocess.run([str(exe)], capture_output=True, check=False).returncode == 0
 
 
+@pytest.mark.slow
 def test_batch_under_sanitizers(tmp_path: Path) -> None:
     flags = ("-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
     if not _sanitizers_available(tmp_path, flags):
-        pytest.skip("no sanitizer runtime for this compiler")
+        absent("the sanitizer runtime of this compiler (libasan, libubsan)")
     exe = _build(tmp_path, flags)  # a warning of the export under these flags fails here
     prob = aerial_protocol(3_000, np.random.default_rng(45))
     _assert_same(*_run(exe, prob.image, prob.objects, prob.camera_constant))

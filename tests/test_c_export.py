@@ -15,9 +15,7 @@ import resection
 from resection import bench, c_export
 from resection.bench import aerial_protocol, poselib_protocol
 
-pytestmark = pytest.mark.skipif(
-    c_export.compiler() is None, reason="no C compiler (cc or $CC) on this machine"
-)
+pytestmark = pytest.mark.needs("compiler")
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +25,7 @@ def solve(tmp_path_factory: pytest.TempPathFactory):
     return c_export.load(lib)
 
 
+@pytest.mark.slow
 def test_compiles_cleanly_as_c99_with_warnings_as_errors(tmp_path: Path) -> None:
     c_export.build(tmp_path, extra=("-Werror",))
 
@@ -63,6 +62,7 @@ def test_header_declares_exactly_the_api() -> None:
     ("protocol", "n", "seed", "p999"),
     [(poselib_protocol, 10_000, 21, 1e-11), (aerial_protocol, 2_000, 22, 1e-7)],
 )
+@pytest.mark.slow
 def test_agrees_with_numpy(solve, protocol, n: int, seed: int, p999: float) -> None:
     # Same solution counts (up to rare near-double roots); the same poses up to rounding.
     # The two evaluate the same kernels in different orders (and libm vs numpy cbrt/acos),
@@ -114,6 +114,7 @@ DRIVER = (
 )
 
 
+@pytest.mark.slow
 def test_driver_compiles_on_its_own_with_warnings_as_errors(tmp_path: Path) -> None:
     """The hand-written driver is a real C file: against the generated kernels header (which
     the export has in place of its #include) it compiles cleanly by itself."""

@@ -34,6 +34,7 @@ def test_rotation_matrix_equals_definition_on_rationals() -> None:
     assert C.rotation(*vals) == direct
 
 
+@pytest.mark.slow
 def test_orthogonal_and_proper() -> None:
     assert C.orthogonality_residual() == ZERO3
     assert C.determinant_residual() == 0
@@ -74,6 +75,7 @@ def test_comparison_rejects_wrong_shape() -> None:
         C.compare_with_printed_eq16(sp.eye(2))
 
 
+@pytest.mark.slow
 def test_inverse_map() -> None:
     diff, one_plus_trace = C.skew_part_relation()
     d = 1 + a**2 + b**2 + c**2
@@ -90,6 +92,7 @@ def test_inverse_map_on_rational_configurations(seed: int) -> None:
     assert tuple(C.inverse_map(cfg.rotation)) == cfg.cayley
 
 
+@pytest.mark.slow
 def test_quaternion_link() -> None:
     rq = C.quaternion_rotation()
     reference = Quaternion(C.q0, C.q1, C.q2, C.q3).to_rotation_matrix()
@@ -127,6 +130,7 @@ def test_half_turn() -> None:
     assert h.norm_limit == sp.oo
 
 
+@pytest.mark.slow
 def test_verdicts() -> None:
     vs = C.verdicts()
     assert [v.equation for v in vs] == ["2", "3"]

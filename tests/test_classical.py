@@ -57,6 +57,7 @@ def test_elementary_rotations_match_sympy_rot_axis() -> None:
         assert diff == sp.zeros(3, 3)
 
 
+@pytest.mark.slow
 def test_opk_rotation_orthogonal_and_matches_runtime_convention() -> None:
     assert cl.orthogonality() == sp.zeros(3, 3)
     rng = np.random.default_rng(0)
@@ -66,6 +67,7 @@ def test_opk_rotation_orthogonal_and_matches_runtime_convention() -> None:
         assert np.abs(r - rotations.opk_to_matrix(angles)).max() < 1e-14
 
 
+@pytest.mark.slow
 def test_collinearity_equations_solve_eq_1() -> None:
     assert cl.collinearity_check() == sp.zeros(3, 1)
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -333,6 +334,7 @@ def test_no_valid_solution_exits_1(tmp_path: Path) -> None:
     assert code == 1 and json.loads(out)["solutions"] == []
 
 
+@pytest.mark.slow
 def test_module_entry_point() -> None:
     ok = subprocess.run(
         [sys.executable, "-m", "resection", "solve", str(EXAMPLES / "eight_points.txt")],
@@ -379,7 +381,7 @@ _NUMBERS = st.sampled_from(["0.1", "-0.3", "0.25", "2", "-5", "7", "0", "-1e-300
 _POINT = st.tuples(st.text("ABCDEFGHJK", min_size=1, max_size=3), *[_NUMBERS] * 5).map(" ".join)
 
 
-@settings(deadline=None, max_examples=400, derandomize=True, database=None)
+@settings(deadline=None, max_examples=examples(400), derandomize=True, database=None)
 @given(
     st.lists(
         st.integers(0, 7).flatmap(  # weighted: most lines are points, so files reach the solver
@@ -394,6 +396,7 @@ _POINT = st.tuples(st.text("ABCDEFGHJK", min_size=1, max_size=3), *[_NUMBERS] * 
         max_size=8,
     )
 )
+@pytest.mark.slow
 def test_any_text_gives_a_status_never_a_traceback(lines: list[str]) -> None:
     code, out, err = run(["solve", "-", "--json", "--camera-constant", "2"], stdin="\n".join(lines))
     assert code in (0, 1, 2)

@@ -21,12 +21,14 @@ from resection._generated import kernels as k
 SEEDS = (0, 1, 2, 3, 4)
 
 
+@pytest.mark.slow
 def test_committed_generated_code_is_up_to_date() -> None:
     # compare-or-update (SymForce style): regenerate in memory, compare with the files
     changed = codegen.generate(update=False)
     assert changed == [], f"regenerate with `python -m derivations`: {changed}"
 
 
+@pytest.mark.slow
 def test_generation_is_byte_identical_across_hash_seeds() -> None:
     digest = {p.name: hashlib.sha256(t.encode()).hexdigest() for p, t in codegen.outputs().items()}
     script = (
@@ -193,6 +195,7 @@ def test_orthonormalisation_kernel_is_the_newton_schulz_step() -> None:
 
 @pytest.mark.parametrize("route", ["grunert", "canonical"])
 @pytest.mark.parametrize("seed", SEEDS[:3])
+@pytest.mark.slow
 def test_both_eliminants_hold_exactly_at_a_rational_configuration(route: str, seed: int) -> None:
     """Each eliminant the generator can use (ELIMINANT, see its note) vanishes at the true root
     of an exact rational configuration, and its back-substitution returns the true λ exactly

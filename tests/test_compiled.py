@@ -21,16 +21,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import absent
 
 from resection import bench, c_export, compiled
 from resection.bench import aerial_protocol, poselib_protocol
 
 numpy_p3p = importlib.import_module("resection.solver")
 
-needs_backend = pytest.mark.skipif(
-    c_export.compiler() is None,
-    reason="no C compiler: the optional extension is legitimately absent",
-)
+needs_backend = pytest.mark.needs("compiler")
 
 
 @pytest.fixture(scope="module")
@@ -79,6 +77,7 @@ PROTOCOLS = [(poselib_protocol, 20_000, 31, 1e-11), (aerial_protocol, 20_000, 32
 
 @needs_backend
 @pytest.mark.parametrize(("protocol", "n", "seed", "p999"), PROTOCOLS)
+@pytest.mark.slow
 def test_agrees_with_numpy_and_c_export(ctypes_solve, protocol, n, seed, p999) -> None:
     prob = protocol(n, np.random.default_rng(seed))
     rot, cen, valid, lam = compiled.solve_batch(
@@ -328,6 +327,7 @@ def test_bad_arguments_to_solve_batch() -> None:
 
 
 @needs_backend
+@pytest.mark.slow
 def test_the_loop_releases_the_gil() -> None:
     # While one thread is inside the C loop (~0.2 s), this thread keeps running: the longest
     # pause between its iterations stays far below the call's duration (it would be the
@@ -413,7 +413,7 @@ def test_stale_build_is_refused_with_one_warning(fresh_loader) -> None:
 def test_missing_source_is_refused(fresh_loader) -> None:
     fresh_loader.setattr(compiled.EXTENSION, "source", Path("/nonexistent/resection_p3p.c"))
     if importlib.util.find_spec("resection._p3p_c") is None:
-        pytest.skip("extension not built (no C compiler): nothing to verify")
+        absent("the compiled P3P extension (built at install where a C compiler is present)")
     with pytest.warns(RuntimeWarning, match="cannot verify"):
         assert not compiled.available()
 

@@ -14,16 +14,13 @@ import warnings
 import numpy as np
 import pytest
 
-from resection import _validation, c_export, compiled_refine, resect, rotations
+from resection import _validation, compiled_refine, resect, rotations
 from resection.bench_resect import CAMERA, synthetic_view
 from resection.camera import solver_input
 
 resect_module = importlib.import_module("resection.n_point")
 
-needs_backend = pytest.mark.skipif(
-    c_export.compiler() is None,
-    reason="no C compiler: the optional extension is legitimately absent",
-)
+needs_backend = pytest.mark.needs("compiler")
 
 #: (points, noise px, object-frame offset) of the compared views.
 CASES = [

@@ -13,7 +13,14 @@ from pathlib import Path
 import mpmath as mp
 import numpy as np
 import pytest
-from helpers import BACKWARD_CASES, BASE_DEPTH, HALF_TURNS, reprojection_angles, rotated_problem
+from helpers import (
+    BACKWARD_CASES,
+    BASE_DEPTH,
+    HALF_TURNS,
+    reprojection_angles,
+    require,
+    rotated_problem,
+)
 
 import resection
 from resection import c_export, cli, rotations, solver
@@ -453,7 +460,8 @@ def test_no_valid_solution_is_an_empty_result() -> None:
     assert not res.valid.any() and res.count.tolist() == [0]
 
 
-@pytest.mark.skipif(c_export.compiler() is None, reason="no C compiler (cc or $CC) on this machine")
+@pytest.mark.needs("compiler")
+@pytest.mark.slow
 def test_c_export_no_valid_solution(tmp_path: Path) -> None:
     solve = c_export.load(c_export.build(tmp_path))
     image, objects = _orthogonal_rays_obtuse_triangle()
@@ -673,7 +681,9 @@ def _pose_error(pose: Pose, objects, rotation) -> float:
 
 
 def _poselib_error(image, objects, rotation) -> float:
-    poselib = pytest.importorskip("poselib")
+    require("poselib")
+    import poselib
+
     v = np.column_stack([image, -np.ones(len(image))]) @ np.diag([1.0, -1.0, -1.0])
     bearings = list(v / np.linalg.norm(v, axis=1)[:, None])
     poses = [Pose.from_poselib(s) for s in poselib.p3p(bearings, list(np.asarray(objects)))]
@@ -703,7 +713,9 @@ def test_equal_depth_cases(case: str) -> None:
 def test_vertical_view_is_solved_by_poselib() -> (
     None
 ):  # the gap above is the solver's, not the data's
-    poselib = pytest.importorskip("poselib")
+    require("poselib")
+    import poselib
+
     image, objects, r, _ = _vertical_equal_depth()
     v = np.column_stack([image, -np.ones(3)]) @ np.diag([1.0, -1.0, -1.0])
     bearings = list(v / np.linalg.norm(v, axis=1)[:, None])

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import require
 
 import resection
 
@@ -41,8 +42,8 @@ KINDS = [
 @pytest.mark.parametrize("backend", ["numpy", "compiled"])
 @pytest.mark.parametrize("kind", KINDS)
 def test_p3p_and_p3p_batch_agree(kind: str, backend: str) -> None:
-    if backend == "compiled" and resection.resolve_backend("auto") != "compiled":
-        pytest.skip("the compiled solver is not built here")
+    if backend == "compiled":
+        require("compiled")
     image, objects = _case(kind)
     batch = resection.p3p_batch(image[None], objects[None], 1.0, backend=backend)
     try:

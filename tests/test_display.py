@@ -70,6 +70,7 @@ def test_report_prints_verdict_proof_cut_correction_and_counterexample(
     assert capsys.readouterr().out == "eq. 1: HOLDS — derived\n  proof: cancel to zero\n"
 
 
+@pytest.mark.slow
 def test_the_library_does_not_import_ipython_without_display() -> None:
     code = (
         "import sys, importlib, pkgutil, derivations\n"

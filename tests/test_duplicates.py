@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import require
 from reference_p3p import root_from
 
 import resection
@@ -17,8 +18,8 @@ BACKENDS = ["numpy", "compiled"]
 
 
 def _backend(name: str) -> str:
-    if name == "compiled" and resection.resolve_backend("auto") != "compiled":
-        pytest.skip("the compiled solver is not built here")
+    if name == "compiled":
+        require("compiled")
     return name
 
 

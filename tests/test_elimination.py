@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 from fractions import Fraction
@@ -32,6 +31,7 @@ def _values(seed: int):
 # --- the forms of eq. 12 and their link ------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_gram_form_is_derived_eq12():
     assert systems.gram_matches_eq12()
 
@@ -40,6 +40,7 @@ def test_cosine_form_maps_to_gram_form():
     assert systems.cosine_matches_gram()
 
 
+@pytest.mark.slow
 def test_cosine_and_gram_eliminants_are_one_polynomial():
     k = el.cosine_gram_link()
     assert not k.has(L1) and k != 0
@@ -54,6 +55,7 @@ def cosine_routes():
     return el.route_eliminants(system, lams)
 
 
+@pytest.mark.slow
 def test_four_routes_identical_symbolic_cosine(cosine_routes):
     ks = el.proportionality(cosine_routes, S1)
     assert set(ks) == set(el.METHODS)
@@ -64,6 +66,7 @@ def test_four_routes_identical_symbolic_cosine(cosine_routes):
     assert sp.simplify(cosine_routes["dixon"].extraneous / systems.COS[(2, 3)]) == -2
 
 
+@pytest.mark.slow
 def test_three_routes_identical_symbolic_gram():
     system, lams = el.form_system("gram")
     routes = el.route_eliminants(system, lams, methods=("dixon", "sylvester", "grunert"))
@@ -73,6 +76,7 @@ def test_three_routes_identical_symbolic_gram():
     assert sp.expand(routes["dixon"].extraneous + 2 * g(2, 3) * g(2, 2) ** 3 * g(3, 3) ** 3) == 0
 
 
+@pytest.mark.slow
 def test_eliminant_is_even_octic():
     for form in ("gram", "cosine"):
         e = el.eliminant(form)
@@ -80,6 +84,7 @@ def test_eliminant_is_even_octic():
         assert len(el.eliminant_coefficients(form)) == 5
 
 
+@pytest.mark.slow
 def test_symbolic_lex_basis_shape_and_specialisation():
     system, lams = el.form_system("cosine")
     basis = groebner.symbolic_lex_basis(system, lams)
@@ -100,6 +105,7 @@ def test_symbolic_lex_basis_shape_and_specialisation():
     assert sorted((sp.Poly(g, S3, S2, S1).monic().as_expr() for g in direct.exprs), key=str) == ours
 
 
+@pytest.mark.slow
 def test_gram_lex_basis_specialises_to_sympys_instance_basis():
     basis = groebner.gram_lex_basis()
     for seed in (2,):  # (one instance basis costs about a minute of sympy)
@@ -114,7 +120,7 @@ def test_gram_lex_basis_specialises_to_sympys_instance_basis():
         assert basis[L2].xreplace(gv).subs(L1, c.scales[0]) == c.scales[1]
 
 
-@pytest.mark.skipif(shutil.which("Singular") is None, reason="Singular not installed (optional)")
+@pytest.mark.needs("singular")
 def test_symbolic_eliminant_matches_singular(tmp_path):
     names = {systems.COS[p]: f"c{p[0]}{p[1]}" for p in systems.Q} | {
         systems.Q[p]: f"q{p[0]}{p[1]}" for p in systems.Q
@@ -140,6 +146,7 @@ def test_symbolic_eliminant_matches_singular(tmp_path):
 # --- exact instances ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_true_lambda1_is_root_on_100_instances():
     coeffs = el.eliminant_coefficients("gram")
     back = el.back_substitution("gram")
@@ -156,6 +163,7 @@ def test_true_lambda1_is_root_on_100_instances():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+@pytest.mark.slow
 def test_four_routes_identical_on_instances(seed):
     c, vals = _values(seed)
     outs = {m: el.instance_eliminant(m, vals) for m in el.METHODS}
@@ -218,6 +226,7 @@ def test_solution_counts_exact_and_mpmath(centre, positive, mults, k):
     assert any(max(abs(a - centre[2]) for a in s) < 1e-12 for s in sol.approx)  # true λ = h
 
 
+@pytest.mark.slow
 def test_count_map_matches_exact_counts():
     xs = np.array([-2.0, 0.0, 2.0, 8.0])
     ys = np.array([-6.0, -2.0, 4.0])
@@ -233,6 +242,7 @@ GRID = np.linspace(-10, 10, 9)
 
 
 @pytest.mark.parametrize("h", [6.0, 3.0])
+@pytest.mark.slow
 def test_count_map_on_a_grid_equals_the_exact_counts(h):
     # (the counts of the hand-typed numpy system count_map used before it was lambdified from
     # the derived one were the same on these grids)
@@ -304,6 +314,7 @@ def _run(*args: str):
     )
 
 
+@pytest.mark.slow
 def test_cli_example_exact():
     res = _run("--method", "sylvester", "--points", str(EXAMPLE))
     assert res.returncode == 0, res.stderr
@@ -317,6 +328,7 @@ def test_cli_example_exact():
     assert sum(k * l1 ** (8 - i) for i, k in enumerate(coeffs)) == 0
 
 
+@pytest.mark.slow
 def test_cli_methods_agree_and_decimals_exact(tmp_path):
     from derivations import eliminate_cli
 
@@ -375,6 +387,7 @@ def test_cli_bad_input(case, tmp_path):
     assert "Traceback" not in res.stderr
 
 
+@pytest.mark.slow
 def test_cli_degenerate_image_lowers_the_degree(tmp_path):
     # image points 1 and 2 equal: one ray through two object points; the leading coefficient of
     # the octic vanishes and the exact eliminant is a quartic in λ1 (said in the docstring)

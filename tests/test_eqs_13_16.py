@@ -67,6 +67,7 @@ def test_observation_equations_reproduce_eq6() -> None:
     assert sp.expand(lhs[0] - (s.Xd[(1, 2)] - s.lam[1] * s.x[1] + s.lam[2] * s.x[2])) == 0
 
 
+@pytest.mark.slow
 def test_nine_equations_consistent_on_model() -> None:
     assert rp.consistent_on_model()
 
@@ -156,6 +157,7 @@ def test_corrected_summation_forms_sum_to_derived() -> None:
 # --- eq. 16 ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_eq16_proofs() -> None:
     p = pc.proofs()
     assert all(p.values()), p
@@ -294,6 +296,7 @@ def test_bad_input_raises_value_error() -> None:
 # --- verdicts are stable --------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_verdicts_stable() -> None:
     got = {v.equation: v.verdict for v in rp.verdicts() + pc.verdicts()}
     assert got == {"13": "erratum", "14": "erratum", "15": "erratum", "16": "holds"}
@@ -344,6 +347,7 @@ def _float_pose(r: pc.Resection) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.slow
 def test_exact_recovery_matches_opencv_and_poselib(seed: int) -> None:
     config = rational_configuration(seed)
     R, X0 = _float_pose(pc.resect(config))

@@ -55,6 +55,7 @@ def all_verdicts() -> dict[str, object]:
     return {v.equation: v for v in collinearity.verdicts() + sf.verdicts()}
 
 
+@pytest.mark.slow
 def test_expected_verdicts() -> None:
     got = {k: v.verdict for k, v in all_verdicts().items()}
     assert got == EXPECTED
@@ -243,6 +244,7 @@ def fresh(monkeypatch: pytest.MonkeyPatch):
     clear_caches(collinearity, sf)
 
 
+@pytest.mark.slow
 def test_derived_eq12_follows_a_scaled_rotation(fresh: pytest.MonkeyPatch) -> None:
     """Model X = X0 + λ·(k R)·v: the derivation must give eq. 12 with λ → kλ."""
     k = sp.Symbol("k", positive=True)
@@ -255,6 +257,7 @@ def test_derived_eq12_follows_a_scaled_rotation(fresh: pytest.MonkeyPatch) -> No
     assert {v.equation: v.verdict for v in sf.verdicts()}["12"] != "holds"
 
 
+@pytest.mark.slow
 def test_derived_eq12_follows_a_shifted_principal_point(fresh: pytest.MonkeyPatch) -> None:
     """Image vector (x − ξ, y − η, −z) (reduced coordinates): eq. 12 with x → x − ξ, y → y − η."""
     xi, eta = sp.symbols("xi eta", real=True)
@@ -267,6 +270,7 @@ def test_derived_eq12_follows_a_shifted_principal_point(fresh: pytest.MonkeyPatc
     assert Yd[(1, 2)] in sf.scale_factor_system()[0].free_symbols
 
 
+@pytest.mark.slow
 def test_collinearity_verdicts_are_recomputed_from_the_model(fresh: pytest.MonkeyPatch) -> None:
     """With a non-rotation (k R, k ≠ 1) in the model, eqs. 1, 4, 5 can no longer be proven."""
     k = sp.Symbol("k", positive=True)
@@ -276,6 +280,7 @@ def test_collinearity_verdicts_are_recomputed_from_the_model(fresh: pytest.Monke
     assert got["1"] != "holds" and got["4"] != "holds" and got["5"] != "holds"
 
 
+@pytest.mark.slow
 def test_verdicts_rest_on_every_stated_fact(fresh: pytest.MonkeyPatch) -> None:
     """Each fact a proof text of eqs. 8–12 states is checked: one failing makes the verdict
     "unchecked" (never "holds" or "erratum" on a proof that did not go through)."""

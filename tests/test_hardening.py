@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from helpers import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sympy.polys.multivariate_resultants import DixonResultant
@@ -94,12 +95,13 @@ def test_representable_extremes_are_solved(backend) -> None:
 _EXPONENT = st.integers(-320, 307)
 
 
-@settings(deadline=None, max_examples=150, derandomize=True, database=None)
+@settings(deadline=None, max_examples=examples(150), derandomize=True, database=None)
 @given(
     st.tuples(_EXPONENT, _EXPONENT, _EXPONENT),
     st.floats(-1e3, 1e3),
     st.integers(0, 2**32 - 1),
 )
+@pytest.mark.slow
 def test_p3p_and_p3p_batch_agree_on_any_spread(exps, shift, seed) -> None:
     """Object size, camera constant and image size over the whole float range: p3p returns
     finite poses or raises a ValueError naming an argument; p3p_batch returns the same number
@@ -357,6 +359,7 @@ def _module(args: list[str], **kwargs) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero here")
+@pytest.mark.slow
 def test_endless_input_ends_promptly() -> None:
     res = _module(["solve", "/dev/zero", "--camera-constant", "1"])
     assert res.returncode == 2 and res.stdout == b""
@@ -377,6 +380,7 @@ def test_endless_input_ends_promptly() -> None:
     assert res.stderr == f"error: <stdin>: larger than the input limit of {limit} bytes\n".encode()
 
 
+@pytest.mark.slow
 def test_closed_and_binary_standard_input() -> None:
     res = _module(
         ["solve", "-", "--camera-constant", "1"], stdin=subprocess.DEVNULL, close_fds=True
@@ -404,6 +408,7 @@ def test_closed_and_binary_standard_input() -> None:
     )
 
 
+@pytest.mark.slow
 def test_unrepresentable_pose_is_one_error_line_and_no_warning(tmp_path: Path) -> None:
     path = _write(tmp_path, "\n".join(_rows(objects=OBJECTS * 1e307)).encode())
     for extra in ([], ["--json"]):
@@ -556,6 +561,7 @@ def test_eliminate_size_limit_and_time_limit(tmp_path: Path, capsys) -> None:
     )
 
 
+@pytest.mark.slow
 def test_dixon_matrix_is_sympys() -> None:
     """The Dixon matrix built by exact polynomial division equals sympy's DixonResultant's
     (its factor()-based construction) on the example instance."""

@@ -21,7 +21,7 @@ BESIDE = Path(sys.executable).with_name("lint-imports")
 LINT_IMPORTS = str(BESIDE) if BESIDE.exists() else shutil.which("lint-imports")
 
 
-@pytest.mark.skipif(LINT_IMPORTS is None, reason="import-linter (lint-imports) not installed")
+@pytest.mark.needs("lint-imports")
 def test_import_contracts_are_kept() -> None:
     out = subprocess.run(
         [LINT_IMPORTS, "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300

@@ -133,6 +133,7 @@ def findings(lines: Iterator[tuple[str, str]]) -> list[str]:
     return hits
 
 
+@pytest.mark.slow
 def test_no_file_speaks_of_the_history_of_the_work() -> None:
     hits = [h for rel in _tracked_files() for h in findings(_lines(rel))]
     assert not hits, "\n".join(hits)

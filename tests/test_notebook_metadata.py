@@ -69,6 +69,7 @@ def test_a_timestamp_under_another_metadata_key_is_reported_not_deleted() -> Non
     assert notebooks.volatile_metadata(nb) == ["notebook: metadata.exported.at"]
 
 
+@pytest.mark.slow
 def test_execute_writes_outputs_without_timestamps(tmp_path: Path) -> None:
     import nbformat
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import mpmath as mp
 import numpy as np
 import pytest
+from helpers import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -35,6 +36,7 @@ def _found(prob: Problems, res) -> tuple[np.ndarray, np.ndarray]:
     return np.isfinite(err), err
 
 
+@pytest.mark.slow
 def test_ground_truth_found_poselib_protocol() -> None:
     prob = poselib_protocol(20_000, np.random.default_rng(11))
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant)
@@ -110,6 +112,7 @@ def _reference(image, objects, z, lam_start):
     )
 
 
+@pytest.mark.slow
 def test_against_mpmath_50_digit_references() -> None:
     prob = poselib_protocol(40, np.random.default_rng(13))
     errors = []
@@ -190,8 +193,11 @@ def _match(ours: list[tuple[np.ndarray, np.ndarray]], theirs, objects) -> bool:
     return True
 
 
+@pytest.mark.slow
+@pytest.mark.needs("poselib")
 def test_same_solution_sets_as_poselib() -> None:
-    poselib = pytest.importorskip("poselib")
+    import poselib
+
     prob = poselib_protocol(10_000, np.random.default_rng(16))
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant)
     x = prob.bearings()
@@ -206,8 +212,11 @@ def test_same_solution_sets_as_poselib() -> None:
     assert differ <= 2, f"{differ} of {len(prob)} problems with different solution sets"
 
 
+@pytest.mark.slow
+@pytest.mark.needs("cv2")
 def test_same_solution_sets_as_opencv() -> None:
-    cv2 = pytest.importorskip("cv2")
+    import cv2
+
     prob = poselib_protocol(2_000, np.random.default_rng(17))
     res = resection.p3p_batch(prob.image, prob.objects, prob.camera_constant)
     img = prob.normalised_image()
@@ -225,8 +234,10 @@ def test_same_solution_sets_as_opencv() -> None:
     assert differ <= 1, f"{differ} of {len(prob)} problems with different solution sets"
 
 
+@pytest.mark.needs("cv2")
 def test_opencv_and_poselib_conventions() -> None:
-    cv2 = pytest.importorskip("cv2")
+    import cv2
+
     prob = poselib_protocol(20, np.random.default_rng(18))
     for i in range(len(prob)):
         pose = Pose(prob.rotation[i], prob.centre[i])
@@ -304,12 +315,13 @@ def test_batch_validation() -> None:
     assert not res.valid.any() and np.all(res.rotation == 0)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     image=arrays(np.float64, (3, 2), elements=st.floats(-2, 2)),
     objects=arrays(np.float64, (3, 3), elements=st.floats(-10, 10)),
     z=st.floats(0.01, 10),
 )
+@pytest.mark.slow
 def test_never_a_nan_pose(image, objects, z) -> None:
     res = resection.p3p_batch(image[None], objects[None], z)
     assert np.all(np.isfinite(res.rotation)) and np.all(np.isfinite(res.centre))
@@ -389,6 +401,7 @@ def test_condition_grows_towards_degeneracy() -> None:
     assert found[0.99999] > 1e3 * found[0.0]
 
 
+@pytest.mark.slow
 def test_near_collinear_poses_reproject() -> None:
     # third object point 1e-6 .. 1e-12 off the line of the others: eq. 13 alone reprojects at
     # ~1e-8 rad here; every returned pose must reproject to 1e-10 rad (triad, backward check)
@@ -416,6 +429,7 @@ def test_near_collinear_poses_reproject() -> None:
                 assert q.condition > 1e3  # near collinear: the pose is poorly determined
 
 
+@pytest.mark.slow
 def test_points_1_and_3_at_equal_depth(tmp_path) -> None:
     # λ1 = λ3: two solutions share the root v = λ3/λ1 = 1 of the eliminant (a near-double
     # root in floating point), where the back-substitution of λ2 is 0/0; found by a survey of

@@ -16,6 +16,7 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import examples, require
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from reference_p3p import solutions
@@ -31,7 +32,7 @@ DETERMINED = 1e-9
 
 SETTINGS = settings(
     deadline=None,
-    max_examples=25,
+    max_examples=examples(25),
     derandomize=True,
     database=None,
     phases=(Phase.explicit, Phase.generate),
@@ -157,12 +158,13 @@ AERIAL = (
 
 
 def _backend(name: str) -> str:
-    if name == "compiled" and resection.resolve_backend("auto") != "compiled":
-        pytest.skip("the compiled solver is not built here")
+    if name == "compiled":
+        require("compiled")
     return name
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.slow
 def test_aerial_triple_has_four_solutions_in_every_order(backend: str) -> None:
     sets = solved(*AERIAL, _backend(backend))
     assert [len(s) for s in sets] == [4] * 6
@@ -171,6 +173,7 @@ def test_aerial_triple_has_four_solutions_in_every_order(backend: str) -> None:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("kind", ["close", "far", "near_collinear", "flat_map"])
+@pytest.mark.slow
 def test_same_solutions_in_every_order_and_none_missed(kind: str, backend: str) -> None:
     backend = _backend(backend)
 

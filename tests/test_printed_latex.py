@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import sympy as sp
+from helpers import absent
 
 from derivations import printed, printed_latex
 from derivations import rotation_parameters as rp
@@ -30,7 +31,7 @@ def paper() -> str:
     for folder in CANDIDATES:
         if (folder / PAPER_NAME).is_file():
             return _normalised((folder / PAPER_NAME).read_text(encoding="utf-8"))
-    pytest.skip(f"the paper {PAPER_NAME} is not in ../shared/paper beside the repository")
+    absent(f"the paper {PAPER_NAME} in ../shared/paper beside the repository")
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +52,7 @@ def test_the_quoted_latex_and_sentence_occur_in_the_paper(paper: str, number: st
     assert q.english and q.english != q.hungarian
 
 
+@pytest.mark.slow
 def test_marked_equations_are_exactly_the_errata_of_the_registry(verdicts: dict) -> None:
     errata = {n for n, v in verdicts.items() if v.verdict == "erratum"}
     assert set(printed_latex.MISPRINTS) == errata

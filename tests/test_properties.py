@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from helpers import examples, require
 from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
@@ -64,7 +65,7 @@ FOUND = 1e-6  # pose error allowed for the true pose when recoverable
 
 SETTINGS = settings(
     deadline=None,
-    max_examples=MAX_EXAMPLES,
+    max_examples=examples(MAX_EXAMPLES),
     derandomize=True,
     database=None,
     phases=(Phase.explicit, Phase.generate),  # no shrinking: failures print what was drawn
@@ -289,8 +290,7 @@ def run_batch(p: Problem) -> None:
 
 @pytest.fixture(scope="module")
 def c_solve(tmp_path_factory: pytest.TempPathFactory):
-    if c_export.compiler() is None:
-        pytest.skip("no C compiler (cc or $CC) on this machine: the C export cannot be built")
+    require("compiler")
     return c_export.load(c_export.build(tmp_path_factory.mktemp("c_properties")))
 
 
@@ -305,6 +305,7 @@ REGIMES = ["general", "special", "narrow_fov", "near_collinear", "coplanar_rays"
 @pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
+@pytest.mark.slow
 def test_p3p(regime: str, data) -> None:
     run_p3p(data.draw(problems(regime), label="problem"))
 
@@ -312,6 +313,7 @@ def test_p3p(regime: str, data) -> None:
 @pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
+@pytest.mark.slow
 def test_p3p_batch(regime: str, data) -> None:
     run_batch(data.draw(problems(regime), label="problem"))
 
@@ -319,6 +321,7 @@ def test_p3p_batch(regime: str, data) -> None:
 @pytest.mark.parametrize("regime", REGIMES)
 @SETTINGS
 @given(data=st.data())
+@pytest.mark.slow
 def test_c_export(c_solve, regime: str, data) -> None:
     run_c(c_solve, data.draw(problems(regime), label="problem"))
 
@@ -347,8 +350,9 @@ def n_point_problems(draw) -> tuple[Problem, np.ndarray, np.ndarray]:
     return p, image, objects
 
 
-@settings(SETTINGS, max_examples=150)
+@settings(SETTINGS, max_examples=examples(150))
 @given(n_point_problems())
+@pytest.mark.slow
 def test_resect_exact_data(case) -> None:
     """resect on exact data: every point reprojects (residual ≤ 1e-9 z + input resolution), the
     true pose is returned when the three-point core problem is recoverable, or ValueError."""
@@ -372,8 +376,9 @@ def test_resect_exact_data(case) -> None:
         assert err <= FOUND, err
 
 
-@settings(SETTINGS, max_examples=200)
+@settings(SETTINGS, max_examples=examples(200))
 @given(problems("general"))
+@pytest.mark.slow
 def test_solver_condition_equals_the_stand_in(p: Problem) -> None:
     """The solver's estimate and this file's independent stand-in (1/σ_min(J), J built from
     the skew matrices here, not from the generated kernel) agree at the true pose, and each
@@ -402,8 +407,8 @@ def test_equal_depths_twin_solutions(backend: str, axis: tuple, z: float) -> Non
     starts reached the same one; which was missed depended on rounding (a centroid formed
     with × 1/3 or / 3 lost one case or the other, on both backends). Found since the second-root
     start along the null direction of J (``_second_root``, ``rp3p_second_root``)."""
-    if backend == "compiled" and not resection.compiled.available():
-        pytest.skip(resection.compiled.reason())
+    if backend == "compiled":
+        require("compiled")
     p = make_problem(
         axis=axis,
         angle=0.9681615829470704,

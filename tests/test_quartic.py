@@ -24,6 +24,7 @@ def _ours(coefficients: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("seed", range(4))
+@pytest.mark.slow
 def test_separated_real_roots_match_mpmath(seed: int) -> None:
     rng = np.random.default_rng(seed)
     worst = 0.0

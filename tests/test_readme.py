@@ -44,6 +44,13 @@ def test_readme_lists_the_three_commands_in_order() -> None:
     ]
 
 
+def test_readme_gives_the_quick_loop_with_a_registered_marker() -> None:
+    quick = re.findall(r'^pytest -m "not (\w+)" +# quick: ', _text(), re.M)
+    assert quick == ["slow"]
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    assert re.search(r'^\s*"slow: ', pyproject, re.M), "the marker is not registered"
+
+
 def test_ci_runs_the_readme_commands_in_the_same_order() -> None:
     ci = [line.strip() for line in CI.read_text(encoding="utf-8").splitlines()]
     positions = [ci.index(cmd) if cmd in ci else -1 for cmd in _three_commands(_text())]

@@ -12,7 +12,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 import sympy as sp
-from helpers import dewitt_m
+from helpers import dewitt_m, examples
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -290,7 +290,7 @@ def test_identity() -> None:
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(arrays(np.float64, 3, elements=finite))
 def test_cayley_round_trip_property(params: np.ndarray) -> None:
     r = rot.cayley_to_matrix(params)
@@ -301,7 +301,7 @@ def test_cayley_round_trip_property(params: np.ndarray) -> None:
     np.testing.assert_allclose(back, params, rtol=0, atol=1e-15 * scale)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(arrays(np.float64, 4, elements=st.floats(-1.0, 1.0, allow_nan=False)))
 def test_quaternion_round_trip_property(raw: np.ndarray) -> None:
     norm = np.linalg.norm(raw)

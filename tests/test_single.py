@@ -28,10 +28,7 @@ from resection import _validation, c_export, compiled_refine, single
 
 solver = importlib.import_module("resection.solver")
 
-needs_helpers = pytest.mark.skipif(
-    c_export.compiler() is None or not compiled_refine.available(),
-    reason="no C compiler: the optional extension is legitimately absent",
-)
+needs_helpers = pytest.mark.needs("compiler", "refine_helpers")
 
 GOOD = np.array([[0.1, 0.2], [-0.2, 0.15], [0.05, -0.25]])
 
