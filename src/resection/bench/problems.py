@@ -9,6 +9,11 @@ Two protocols (:data:`PROTOCOLS`):
   object coordinates UTM-like (X ≈ 5·10⁵ m, Y ≈ 5.2·10⁶ m).
 
 :func:`half_turn_problem` is the test case of the 180° remedy.
+
+Both build their problems in :mod:`resection.reproducible` arithmetic (no BLAS, no libm), so a
+seed gives the same problems bit for bit on every CPU: the counts the lecture prints (ground
+truth found, spurious poses) sit on tolerances that a last-bit change of a UTM-sized object
+coordinate can move for an ill-conditioned problem.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from resection import rotations
+from resection import reproducible, rotations
 from resection.pose import AXIS_FLIP
 
 Array = NDArray[np.float64]
@@ -49,8 +54,8 @@ class Problems:
         v = np.concatenate(
             [self.image, -self.camera_constant[:, None, None] * np.ones((1, 3, 1))], -1
         )
-        v = v @ AXIS_FLIP
-        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+        v = reproducible.matmul(v, AXIS_FLIP)
+        return v / reproducible.norm(v)[..., None]
 
     def normalised_image(self) -> Array:
         """OpenCV normalised image coordinates (x/z, −y/z) (camera matrix = identity)."""
@@ -59,8 +64,7 @@ class Problems:
 
 def _random_rotations(n: int, rng: np.random.Generator) -> Array:
     q = rng.normal(size=(n, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return rotations.quaternion_to_matrix(q)
+    return rotations.quaternion_to_matrix(q / reproducible.norm(q)[:, None], tol=1e-12)
 
 
 def poselib_protocol(n: int, rng: np.random.Generator, fov_deg: float = 70.0) -> Problems:
@@ -71,14 +75,15 @@ def poselib_protocol(n: int, rng: np.random.Generator, fov_deg: float = 70.0) ->
     """
     rc = _random_rotations(n, rng)
     t = rng.uniform(-1.0, 1.0, (n, 3))
-    s = np.tan(np.radians(fov_deg) / 2.0)
+    sin, cos = reproducible.sincos(np.radians(fov_deg) / 2.0)
+    s = sin / cos
     uv = rng.uniform(-s, s, (n, 3, 2))
     x = np.concatenate([uv, np.ones((n, 3, 1))], -1)
-    x /= np.linalg.norm(x, axis=-1, keepdims=True)
+    x /= reproducible.norm(x)[..., None]
     depth = rng.uniform(0.1, 10.0, (n, 3, 1))
-    objects = np.einsum("nji,nkj->nki", rc, x * depth - t[:, None])
-    rotation = np.swapaxes(rc, -1, -2) @ AXIS_FLIP  # R = R_cᵀ F
-    centre = -np.einsum("nji,nj->ni", rc, t)  # X0 = −R_cᵀ t
+    objects = reproducible.matmul(x * depth - t[:, None], rc)  # rows (R_cᵀ (d x − t))ᵀ
+    rotation = reproducible.matmul(np.swapaxes(rc, -1, -2), AXIS_FLIP)  # R = R_cᵀ F
+    centre = -reproducible.matmul(t[:, None], rc)[:, 0]  # X0 = −R_cᵀ t
     image = uv * np.array([1.0, -1.0])  # (x, y) = (u, −v) for z = 1
     return Problems(image, objects, np.ones(n), rotation, centre)
 
@@ -104,7 +109,7 @@ def aerial_protocol(n: int, rng: np.random.Generator) -> Problems:
         [rng.uniform(-tilt, tilt, n), rng.uniform(-tilt, tilt, n), rng.uniform(-np.pi, np.pi, n)],
         axis=-1,
     )
-    rotation = rotations.opk_to_matrix(opk)
+    rotation = reproducible.opk_to_matrix(*np.moveaxis(opk, -1, 0))
     terrain = 250.0
     height = rng.uniform(800.0, 1500.0, n)
     centre = np.stack(
@@ -113,7 +118,7 @@ def aerial_protocol(n: int, rng: np.random.Generator) -> Problems:
     )
     image = rng.uniform(-half, half, (n, 3, 2))
     v = np.concatenate([image, -z * np.ones((n, 3, 1))], -1)
-    d = np.einsum("nij,nkj->nki", rotation, v)  # object-space ray directions
+    d = reproducible.matmul(v, np.swapaxes(rotation, -1, -2))  # object-space ray directions
     lam = (terrain - centre[:, None, 2]) / d[..., 2]
     objects = centre[:, None] + lam[..., None] * d
     return Problems(image, objects, np.full(n, z), rotation, centre)
