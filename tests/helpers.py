@@ -23,8 +23,15 @@ from resection import c_export, compiled, compiled_refine, rotations
 
 DATA = Path(__file__).parent / "data"
 ROOT = Path(__file__).resolve().parent.parent
-#: The paper beside the repository (the developers' and CI's layout: ../shared/paper).
-PAPER = ROOT.parent / "shared" / "paper" / "000_f207845406cde245.txt"
+#: The paper beside the repository (../shared/paper, or one folder further up).
+PAPER_NAME = "000_f207845406cde245.txt"
+PAPER_FOLDERS = (ROOT.parent / "shared" / "paper", ROOT.parent.parent / "shared" / "paper")
+
+
+def paper() -> Path | None:
+    """The paper's file where it is, else ``None``."""
+    return next((f / PAPER_NAME for f in PAPER_FOLDERS if (f / PAPER_NAME).is_file()), None)
+
 
 # --- tools the suite uses --------------------------------------------------------------------
 #: Under CI=true a missing tool fails the tests that need it: CI installs every one (.ci/run),
@@ -67,7 +74,7 @@ TOOLS: dict[str, tuple[Callable[[], object], str]] = {
         lambda: shutil.which("chromium") or shutil.which("chromium-browser"),
         "Debian's chromium: apt-get install chromium",
     ),
-    "paper": (PAPER.is_file, f"the paper {PAPER.name} in ../shared/paper beside the repository"),
+    "paper": (paper, f"the paper {PAPER_NAME} in ../shared/paper beside the repository"),
 }
 
 

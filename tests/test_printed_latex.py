@@ -4,22 +4,17 @@ exactly on the terms and entries the derivation finds wrong."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 import sympy as sp
-from helpers import absent
+from helpers import paper as paper_file
+from helpers import require
 
 from derivations import printed, printed_latex
 from derivations import rotation_parameters as rp
 from derivations import scale_factors as sf
 from derivations.symbols import PAIRS, lam, x, y, z
 from derivations.verdicts import registry
-
-REPO = Path(__file__).resolve().parents[1]
-PAPER_NAME = "000_f207845406cde245.txt"
-#: ../shared/paper beside the repository (CI), or two levels up for a git worktree.
-CANDIDATES = [REPO.parent / "shared" / "paper", REPO.parent.parent / "shared" / "paper"]
 
 
 def _normalised(text: str) -> str:
@@ -28,10 +23,8 @@ def _normalised(text: str) -> str:
 
 @pytest.fixture(scope="module")
 def paper() -> str:
-    for folder in CANDIDATES:
-        if (folder / PAPER_NAME).is_file():
-            return _normalised((folder / PAPER_NAME).read_text(encoding="utf-8"))
-    absent(f"the paper {PAPER_NAME} in ../shared/paper beside the repository")
+    require("paper")
+    return _normalised(paper_file().read_text(encoding="utf-8"))
 
 
 @pytest.fixture(scope="module")
