@@ -1,14 +1,14 @@
 """The pencil of conics: eq. 12 as two homogeneous conics, a cubic and a pair of lines.
 
-Eq. 12 in Gram form (:func:`.systems.gram_system`) is f_ij = λᵀ M_ij λ − D_ij with symmetric
-3 × 3 matrices M_ij (:func:`conic_matrices`). The right-hand sides cancel in
+Eq. 12 in Gram form (:func:`.systems.gram_system`) is f_ij = λᵀ G_ij λ − D_ij with symmetric
+3 × 3 matrices G_ij (:func:`conic_matrices`). The right-hand sides cancel in
 
-    λᵀ C1 λ = D31 f12 − D12 f31,   C1 = D31 M12 − D12 M31,
-    λᵀ C2 λ = D23 f12 − D12 f23,   C2 = D23 M12 − D12 M23,
+    λᵀ C1 λ = D31 f12 − D12 f31,   C1 = D31 G12 − D12 G31,
+    λᵀ C2 λ = D23 f12 − D12 f23,   C2 = D23 G12 − D12 G23,
 
 two homogeneous conics through every solution of eq. 12 (:func:`pencil_identities`), and so is
-every member C(s) = C1 + s C2 of their pencil. Its determinant is a cubic in s whose leading
-coefficient is det C2 (:func:`pencil_cubic`). A real cubic has a real root s0, and C(s0) is
+every member C(η) = C1 + η C2 of their pencil. Its determinant is a cubic in η whose leading
+coefficient is det C2 (:func:`pencil_cubic`). A real cubic has a real root η0, and C(η0) is
 singular: a conic of rank ≤ 2 is a pair of lines through its null vector. Each line, put into
 another member of the pencil, gives a quadratic for the direction of λ along it, and f12 gives
 the scale: two lines times two directions are the four solution pairs ±λ of eq. 12 (Lambda
@@ -20,7 +20,7 @@ on all of them, C1 and C2 included; with f12 = 0 and D12 ≠ 0 the identities th
 f31 = f23 = 0. So the route's solutions are exactly those of eq. 12 when the lines of the
 singular member C0 are intersected with another member (:func:`singular_member`), provided
 D12 ≠ 0 and C1, C2 are independent (proportional conics leave a curve of solutions). Where
-det C2 = 0 the cubic drops a degree (its root went to s = ∞) and C2 itself is the singular
+det C2 = 0 the cubic drops a degree (its root went to η = ∞) and C2 itself is the singular
 member. :func:`solve_instance` runs the route at high precision with mpmath; the tests compare
 its λ1² with the roots of the canonical eliminant.
 """
@@ -35,12 +35,12 @@ import sympy as sp
 from derivations.elimination import systems
 from derivations.exact import is_zero
 
-#: The pencil parameter: C(s) = C1 + s C2.
-s = sp.Symbol("s")
+#: The pencil parameter: C(η) = C1 + η C2.
+eta = sp.Symbol("eta")
 
 
 def conic_matrices(system, lams) -> tuple[list[sp.Matrix], list[sp.Expr]]:
-    """([M12, M23, M31], [D12, D23, D31]) with f_ij = λᵀ M_ij λ − D_ij for each polynomial of
+    """([G12, G23, G31], [D12, D23, D31]) with f_ij = λᵀ G_ij λ − D_ij for each polynomial of
     ``system`` (eq. 12: homogeneous quadratic in ``lams`` minus a constant)."""
     matrices, constants = [], []
     for f in system:
@@ -76,9 +76,9 @@ def pencil_identities(system, lams) -> bool:
 
 
 def pencil_cubic(system, lams) -> sp.Poly:
-    """det(C1 + s C2) as a polynomial in s: s³ det C2 + … + det C1."""
+    """det(C1 + η C2) as a polynomial in η: η³ det C2 + … + det C1."""
     c1, c2 = pencil(system, lams)
-    return sp.Poly(sp.expand((c1 + s * c2).det(method="berkowitz")), s)
+    return sp.Poly(sp.expand((c1 + eta * c2).det(method="berkowitz")), eta)
 
 
 @cache
@@ -106,9 +106,9 @@ def route_is_exact(system, lams) -> bool:
 
 def singular_member(system, lams, digits: int) -> tuple[mpmath.matrix, mpmath.matrix]:
     """(C0, partner): a singular member of the pencil and another member to intersect its lines
-    with, at the working precision (call inside ``mpmath.workdps``): C0 = C1 + s0 C2 for the
-    real root s0 of the cubic largest in magnitude, partner C2 (C0 − s0 C2 = C1, so the points
-    found lie on both conics, for s0 = 0 too); or, where det C2 = 0 and the cubic has lost its
+    with, at the working precision (call inside ``mpmath.workdps``): C0 = C1 + η0 C2 for the
+    real root η0 of the cubic largest in magnitude, partner C2 (C0 − η0 C2 = C1, so the points
+    found lie on both conics, for η0 = 0 too); or, where det C2 = 0 and the cubic has lost its
     degree, C0 = C2 and partner C1."""
     c1, c2 = pencil(system, lams)
     mc1, mc2 = _mp_matrix(c1), _mp_matrix(c2)
@@ -118,20 +118,19 @@ def singular_member(system, lams, digits: int) -> tuple[mpmath.matrix, mpmath.ma
     coefficients = [_mp(c) for c in cubic.all_coeffs()]
     roots = mpmath.polyroots(coefficients, maxsteps=200, extraprec=2 * digits)
     tiny = mpmath.mpf(10) ** (-digits)
-    s0 = max((r for r in roots if abs(mpmath.im(r)) <= tiny * max(1, abs(r))), key=abs)
-    return mc1 + mpmath.re(s0) * mc2, mc2
+    eta0 = max((r for r in roots if abs(mpmath.im(r)) <= tiny * max(1, abs(r))), key=abs)
+    return mc1 + mpmath.re(eta0) * mc2, mc2
 
 
 def _lines(c0: mpmath.matrix) -> list[mpmath.matrix]:
-    """The two lines l± (λ·l = 0) of a singular symmetric conic C0 = σ1 e1e1ᵀ + σ2 e2e2ᵀ:
-    λᵀC0λ = (√σ1 e1·λ)² − (√−σ2 e2·λ)², so l± = √σ1 e1 ± √−σ2 e2 (complex for a definite
+    """The two lines l± (λ·l = 0) of a singular symmetric conic C0 = ζ1 m1m1ᵀ + ζ2 m2m2ᵀ:
+    λᵀC0λ = (√ζ1 m1·λ)² − (√−ζ2 m2·λ)², so l± = √ζ1 m1 ± √−ζ2 m2 (complex for a definite
     pair, whose real points reduce to the null vector)."""
-    sigma, vectors = mpmath.eigsy(c0)
-    order = sorted(range(3), key=lambda k: -abs(sigma[k]))
-    (k1, k2) = order[:2]
-    e1, e2 = vectors[:, k1], vectors[:, k2]
-    a, b = mpmath.sqrt(sigma[k1]), mpmath.sqrt(-sigma[k2])
-    return [a * e1 + b * e2, a * e1 - b * e2]
+    zeta, vectors = mpmath.eigsy(c0)
+    k1, k2 = sorted(range(3), key=lambda k: -abs(zeta[k]))[:2]
+    m1, m2 = vectors[:, k1], vectors[:, k2]
+    a, b = mpmath.sqrt(zeta[k1]), mpmath.sqrt(-zeta[k2])
+    return [a * m1 + b * m2, a * m1 - b * m2]
 
 
 def _directions_on(line: mpmath.matrix, c1: mpmath.matrix) -> list[mpmath.matrix]:
