@@ -94,6 +94,56 @@ def test_undistortion_outside_the_lens_field_is_refused() -> None:
         cam.image_coordinates([[10.0, 0.0], [2000.0, 0.0]])
 
 
+def _radial_fold(cam: Camera) -> float:
+    """The first radius where d(r · radial)/dr or radial changes sign, by a fine scan (an
+    independent check of the cubic roots of Camera.in_field)."""
+    r = np.linspace(0.0, 10.0, 2_000_001)
+    u = r * r
+    radial = 1 + u * (cam.k1 + u * (cam.k2 + u * cam.k3))
+    stretch = 1 + u * (3 * cam.k1 + u * (5 * cam.k2 + u * 7 * cam.k3))
+    bad = np.flatnonzero((radial <= 0) | (stretch <= 0))
+    return float(r[bad[0]]) if bad.size else np.inf
+
+
+def test_the_example_beyond_the_fold_is_refused() -> None:
+    # r · radial(r) rises to 0.758 at r = 1.02, falls, and with k3 > 0 rises again: the
+    # measurement 0.9 has a preimage at r = 2.92 on the far branch, which is not its point
+    cam = Camera(1000.0, 1000.0, 0.0, 0.0, k1=-0.12, k2=-0.14, k3=0.017, y_axis="down")
+    with pytest.raises(ValueError, match=r"^image_points: undistortion of point 2 lands beyond"):
+        cam.undistort([[0.3, 0.0], [0.9, 0.0]])
+    for radius in (0.76, 0.8, 0.9, 1.5):
+        with pytest.raises(ValueError, match=r"^image_points: undistortion of point 1"):
+            cam.undistort([[radius, 0.0]])
+    assert np.hypot(*cam.undistort([[0.7, 0.0]])[0]) < 1.0206
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.slow
+def test_no_undistorted_point_lies_beyond_a_fold(seed: int) -> None:
+    # random radial and tangential lenses, measurements swept from the centre far past the
+    # field: each comes back inside the field reproducing its measurement, or is refused
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        k1, k2, k3 = rng.uniform(-0.5, 0.05), rng.uniform(-0.3, 0.2), rng.uniform(0.0, 0.1)
+        p1, p2 = rng.uniform(-2e-3, 2e-3, 2) if seed % 2 else (0.0, 0.0)
+        cam = Camera(800.0, 800.0, 0.0, 0.0, k1=k1, k2=k2, k3=k3, p1=p1, p2=p2, y_axis="down")
+        fold = _radial_fold(cam)
+        if not (p1 or p2):
+            assert np.sqrt(cam._field_radius2()) == pytest.approx(fold, abs=1e-5)
+        angle = rng.uniform(-np.pi, np.pi, 400)
+        radius = np.linspace(0.0, 2.5, 400)
+        measured = np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1)
+        for m in measured:
+            try:
+                ideal = cam.undistort(m[None])[0]
+            except ValueError:
+                continue
+            assert cam.in_field(ideal[0], ideal[1])
+            assert np.abs(cam.distort(ideal) - m).max() * cam.fx <= 1e-9
+            if not (p1 or p2):
+                assert np.hypot(*ideal) < fold + 1e-5
+
+
 def test_camera_keyword_equals_converted_input() -> None:
     rng = np.random.default_rng(4)
     view = synthetic_view(30, rng, CAM, noise=0.0)

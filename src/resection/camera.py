@@ -32,8 +32,8 @@ normalised coordinates of the measurement's frame (as the lens was calibrated):
 
 Undistortion inverts it by Newton's method on the 2 × 2 Jacobian (quadratic convergence, all
 points at once) and *checks* the result: every point must map back to its measurement within
-``tolerance`` pixels with a positive Jacobian determinant (inside the field where the model is
-one-to-one); otherwise ``ValueError``.
+``tolerance`` pixels and lie in the field where the model is one-to-one (no fold between it and
+the centre, :meth:`Camera.in_field`); otherwise ``ValueError``.
 """
 
 from __future__ import annotations
@@ -51,6 +51,9 @@ Y_AXES = ("down", "up")
 #: Default bound (pixels) on |distort(undistort(p)) − p| accepted by :meth:`Camera.undistort`.
 UNDISTORT_TOLERANCE = 1e-9
 UNDISTORT_ITERATIONS = 50
+#: Points along the segment from the centre at which :meth:`Camera.in_field` tests a lens with
+#: tangential terms.
+FIELD_SAMPLES = 128
 
 
 @dataclass(frozen=True)
@@ -162,6 +165,40 @@ class Camera:
         d = radial + 2.0 * y * y * dradial + 6.0 * self.p1 * y + 2.0 * self.p2 * x
         return a, b, b, d
 
+    def in_field(self, x: ArrayLike, y: ArrayLike) -> NDArray[np.bool_]:
+        """Whether ideal normalised points (x, y) lie in the *field* of the lens model: the
+        region around the centre that :meth:`distort` maps one-to-one, where the segment from
+        the centre to the point crosses no fold (Jacobian determinant and radial factor > 0 all
+        along it). Beyond a fold the model maps other points onto the same measurements (a
+        polynomial lens turns back, and with k3 > 0 out again), so no undistortion there can
+        be trusted.
+
+        Without tangential terms the field is the disc r² < u_f, u_f the smallest positive
+        root of radial(u) = 1 + k1 u + k2 u² + k3 u³ and of d(r · radial)/dr =
+        1 + 3 k1 u + 5 k2 u² + 7 k3 u³ (u = r²), found exactly from the two cubics. With
+        tangential terms the determinant and the radial factor are tested at 128 points along
+        the segment as well.
+        """
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        r2 = x * x + y * y
+        inside = r2 < self._field_radius2()
+        if self.p1 or self.p2:
+            t = np.linspace(0.0, 1.0, FIELD_SAMPLES + 1)[1:]
+            xs, ys = x[..., None] * t, y[..., None] * t
+            a, b, c, d = self._jacobian(xs, ys)
+            u = xs * xs + ys * ys
+            radial = 1.0 + u * (self.k1 + u * (self.k2 + u * self.k3))
+            inside &= np.all((a * d - b * c > 0) & (radial > 0), axis=-1)
+        return inside
+
+    def _field_radius2(self) -> float:
+        """u_f of :meth:`in_field`: the smallest positive real root of the radial factor and of
+        the radial stretch as cubics in u = r² (inf where neither has one)."""
+        k1, k2, k3 = self.k1, self.k2, self.k3
+        roots = [*np.roots([k3, k2, k1, 1.0]), *np.roots([7.0 * k3, 5.0 * k2, 3.0 * k1, 1.0])]
+        positive = [r.real for r in roots if abs(r.imag) <= 1e-12 * abs(r) and r.real > 0]
+        return min(positive, default=np.inf)
+
     def undistort(
         self,
         distorted: ArrayLike,
@@ -196,16 +233,16 @@ class Camera:
                 x[active] = xa - (d * e[:, 0] - b * e[:, 1]) / det
                 y[active] = ya - (a * e[:, 1] - c * e[:, 0]) / det
             e = self.distort(np.stack([x, y], -1)) - t
-            a, b, c, d = self._jacobian(x, y)
-            r2 = x * x + y * y
-            radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
-            # inside the field: the map is locally one-to-one (det > 0) and does not carry the
-            # point through the centre (radial factor > 0: the folded branch beyond the
-            # maximum of r · radial(r) also has det > 0)
-            inside = (a * d - b * c > 0) & (radial > 0)
-            bad = ~((np.abs(e).max(axis=1) * scale <= tolerance) & inside)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
+            converged = np.abs(e).max(axis=1) * scale <= tolerance
+            field = self.in_field(x, y)
+        if not (converged & field).all():
+            i = int(np.flatnonzero(~(converged & field))[0])
+            if converged[i]:
+                raise ValueError(
+                    f"image_points: undistortion of point {i + 1} lands beyond a fold of the "
+                    "distortion model, where other ideal points map onto the same measurement: "
+                    "the measurement lies outside the lens model's field"
+                )
             raise ValueError(
                 f"image_points: undistortion of point {i + 1} did not converge within "
                 f"{tolerance:g} px (outside the field where the distortion model is one-to-one?)"
