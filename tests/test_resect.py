@@ -389,3 +389,31 @@ def test_largest_scores_are_the_stable_sort_prefix(seed: int) -> None:
     for k in (1, 4, 10):
         want = np.argsort(-score, kind="stable")[:k]
         assert np.array_equal(_largest(score, k), want), (score, k)
+
+
+@pytest.mark.parametrize("rows", [(0, 3), (1, 3), (2, 4), (4, 5)])
+@pytest.mark.parametrize("method", ["resect", "ransac", "classical"])
+def test_a_repeated_object_point_is_refused(rows: tuple[int, int], method: str) -> None:
+    # four or more rows holding the same point twice: with three distinct points the data
+    # cannot choose among P3P's poses, and any fit "converges" with σ0 ≈ 0
+    from resection import studies
+
+    image, objects, _, centre = studies.aerial_scene(np.random.default_rng(3), n=6)
+    i, j = rows
+    objects[j] = objects[i]
+    image[j] = image[i] + 0.001  # even a second observation of the same point
+    if method == "classical":
+        with pytest.raises(ValueError, match=rf"^object_points: rows {i + 1} and {j + 1} are "):
+            resect_classical(image, objects, 153.0, centre, np.zeros(3))
+        return
+    with pytest.raises(ValueError, match=rf"^object_points: rows {i + 1} and {j + 1} are "):
+        n = max(j + 1, 4)
+        resect(image[:n], objects[:n], 153.0, ransac=method == "ransac")
+
+
+def test_repeated_rows_sees_signed_zeros_alike_and_nothing_else() -> None:
+    from resection.classical import repeated_rows
+
+    assert repeated_rows(np.array([[0.0, 1.0, 2.0], [-0.0, 1.0, 2.0]])) == (0, 1)
+    assert repeated_rows(np.array([[1.0, 2, 3], [1, 2, 3 + 2e-16 * 3], [4, 5, 6]])) is None
+    assert repeated_rows(np.array([[1.0, 2, 3], [4, 5, 6], [7, 8, 9], [4, 5, 6]])) == (1, 3)

@@ -115,6 +115,14 @@ def validate(
     pp = finite_array(principal_point, "principal_point", (2,))
     if np.all(image == image[0]):
         raise ValueError("image_points: all points coincide: no resection")
+    repeated = repeated_rows(objects)
+    if repeated is not None:
+        i, j = repeated
+        raise ValueError(
+            f"object_points: rows {i + 1} and {j + 1} are the same point: each object point may "
+            "appear once (a repeated point adds no geometry; with three distinct points the "
+            "pose is one of up to four)"
+        )
     centred = objects - objects.mean(axis=0)
     big = np.abs(centred).max()
     if 0 < big < MIN_OBJECT_SIZE or big > MAX_OBJECT_SIZE:
@@ -128,6 +136,19 @@ def validate(
     if not sv[0] > 0 or sv[1] <= COLLINEAR_TOLERANCE * sv[0]:
         raise ValueError("object_points: the points are collinear (or coincide): no resection")
     return image - pp, objects, z
+
+
+def repeated_rows(points: Array) -> tuple[int, int] | None:
+    """The first pair of row indices (i < j) of ``points`` (n, k) that hold the same values
+    (−0.0 and 0.0 alike), or ``None``."""
+    rows = points + 0.0  # −0.0 → 0.0
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    later = np.flatnonzero(first[inverse] != np.arange(rows.shape[0]))
+    if later.size == 0:
+        return None
+    j = int(later[0])
+    return int(first[inverse[j]]), j
 
 
 # ----------------------------------------------------------------------------- the kernel
