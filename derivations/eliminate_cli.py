@@ -205,16 +205,16 @@ def read_points(path: str):
     objects = _rows(data, "object", 3)
     z = _number(data["camera_constant"], "camera_constant")
     if z <= 0:
-        raise InputError(f"camera_constant: must be positive, got {z}")
+        raise InputError(f"{path}: camera_constant: must be positive, got {z}")
     p = [tuple(c) for c in objects]
     for i, j in ((0, 1), (1, 2), (2, 0)):
         if p[i] == p[j]:
-            raise InputError(f"object: points {i} and {j} coincide")
+            raise InputError(f"{path}: object: points {i + 1} and {j + 1} coincide")
     u = [p[1][k] - p[0][k] for k in range(3)]
     w = [p[2][k] - p[0][k] for k in range(3)]
     cross = (u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0])
     if cross == (0, 0, 0):
-        raise InputError("object: the three points are collinear")
+        raise InputError(f"{path}: object: the three points are collinear")
     return image, objects, z
 
 

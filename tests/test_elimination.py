@@ -184,14 +184,34 @@ def test_ksy_on_singular_dixon_matrix_of_degenerate_data():
     system = tuple(f.xreplace(sub) for f in systems.cosine_system())
     m = resultants.dixon_matrix(system, (S1, S2, S3))
     assert m.shape == (5, 5) and m.det() == 0
-    route = resultants.dixon_eliminant(system, (S1, S2, S3))
-    assert "singular" in route.note and route.eliminant == sp.Poly(S1**2 - 1, S1)
     assert not groebner.lex_basis(system, (S1, S2, S3)).is_zero_dimensional
-    sub[c[(1, 2)]] = sub[c[(3, 1)]] = sp.Rational(1, 2)  # here sympy's KSY gives nan
-    with pytest.raises(ValueError, match="degenerate"):
+    # the KSY operator would be S1² − 1, which is no eliminant: every route refuses
+    with pytest.raises(ValueError, match="curve"):
+        resultants.dixon_eliminant(system, (S1, S2, S3))
+    with pytest.raises(ValueError, match="curve"):
+        groebner.groebner_eliminant(system, (S1, S2, S3))
+    sub[c[(1, 2)]] = sub[c[(3, 1)]] = sp.Rational(1, 2)  # (here sympy's KSY gives nan)
+    with pytest.raises(ValueError, match="curve"):
         resultants.dixon_eliminant(
             tuple(f.xreplace(sub) for f in systems.cosine_system()), (S1, S2, S3)
         )
+
+
+def test_every_route_counts_solutions_with_their_multiplicity():
+    # rays at right angles (g_ij = 0), equal sides: λ_i² = 1 for all eight solutions, so
+    # λ1 = ±1 four times each. The lex basis's univariate element is λ1² − 1 (its minimal
+    # polynomial); the routes all give (λ1² − 1)⁴, the groebner route as the characteristic
+    # polynomial of multiplication by λ1 on the quotient ring.
+    values = {systems.gram(i, j): sp.Integer(3 if i == j else 0) for (i, j) in systems.GRAM}
+    values |= {systems.D[p]: sp.Integer(6) for p in systems.D}
+    system = tuple(sp.expand(f.xreplace(values)) for f in systems.gram_system())
+    lex = groebner.lex_basis(system, systems.LAMBDAS)
+    assert [g for g in lex.exprs if g.free_symbols <= {L1}] == [L1**2 - 1]
+    want = sp.Poly((L1**2 - 1) ** 4, L1)
+    for name in el.METHODS:
+        route = el.ROUTES[name](system, systems.LAMBDAS)
+        assert ratio_if_proportional(route.eliminant, want, L1) is not None, name
+    assert len(groebner.standard_monomials(lex)) == 8
 
 
 def test_lex_basis_shape_on_instance():

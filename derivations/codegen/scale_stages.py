@@ -87,6 +87,8 @@ def _grunert_elimination() -> Elimination:
     if set(link.monoms()) != {(2,), (0,)}:
         raise RuntimeError("Grunert link is not λ1² k − D")
     lam1 = sp.sqrt(-link.coeff_monomial(1) / link.coeff_monomial(l1**2))
+    if route.u_of_v is None:
+        raise AssertionError("Grunert: no back-substitution u(v) in the symbolic form")
     u_of_v = route.u_of_v.xreplace(rename)
     return Elimination(coeffs, (lam1, u_of_v * lam1, V * lam1), "derivations.elimination.grunert")
 

@@ -28,6 +28,7 @@ the reduced lex basis (over the field of parameters, i.e. for generic parameter 
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field
 from functools import cache
@@ -220,13 +221,49 @@ def groebner_eliminant(system: tuple[sp.Expr, ...], lams: tuple[sp.Symbol, ...])
         note = "grevlex + parity change of order (symbolic_lex_basis)"
     else:
         gb = lex_basis(system, lams)
-        elim = [g for g in gb.exprs if g.free_symbols <= {l1}]
-        if len(elim) != 1:
-            raise RuntimeError("lex basis: no unique univariate element")
-        elim = elim[0]
-        note = "sympy.groebner, order='lex'"
+        elim = multiplication_charpoly(gb, lams)
+        note = "sympy.groebner, order='lex'; characteristic polynomial of multiplication by λ1"
     content, prim = primitive_in(elim, l1)
     return Route("groebner", elim, sp.factor(content), prim, note)
+
+
+def standard_monomials(gb: sp.GroebnerBasis) -> list[tuple[int, ...]]:
+    """Exponent vectors (in the basis's generators) of the monomials no leading monomial of
+    ``gb`` divides: a basis of the quotient ring, finite for a zero-dimensional ideal."""
+    if not gb.is_zero_dimensional:
+        raise ValueError("system: the solutions form a curve (the ideal is not zero-dimensional)")
+    leads = [sp.Poly(g, *gb.gens).monoms(order=gb.order)[0] for g in gb.exprs]
+    # a pure power x_k^e of each generator leads some element: exponents stay below e
+    bounds = [
+        min(m[k] for m in leads if all(m[j] == 0 for j in range(len(m)) if j != k))
+        for k in range(len(gb.gens))
+    ]
+    return [
+        e
+        for e in itertools.product(*(range(b) for b in bounds))
+        if not any(all(e[k] >= m[k] for k in range(len(e))) for m in leads)
+    ]
+
+
+def multiplication_charpoly(gb: sp.GroebnerBasis, lams: tuple[sp.Symbol, ...]) -> sp.Expr:
+    """det(λ1 I − M) for the matrix M of multiplication by λ1 on the quotient ring of the
+    ideal of ``gb`` (zero-dimensional; ``ValueError`` otherwise). By Stickelberger's theorem its
+    roots are the λ1 of the solutions, each as often as the solution's multiplicity, as in the
+    resultant routes. The univariate element of the lex basis has the same roots but is the
+    minimal polynomial: where solutions are multiple (symmetric configurations) it counts them
+    fewer times."""
+    l1 = lams[0]
+    basis = standard_monomials(gb)
+    index = {e: k for k, e in enumerate(basis)}
+    gens = gb.gens
+    monomial = [sp.Mul(*(g**p for g, p in zip(gens, e, strict=True))) for e in basis]
+    m = sp.zeros(len(basis), len(basis))
+    for col, mono in enumerate(monomial):
+        _, remainder = gb.reduce(sp.expand(l1 * mono))
+        for exps, coeff in sp.Poly(remainder, *gens).terms():
+            m[index[exps], col] = coeff
+    coefficients = m.charpoly().all_coeffs()  # (PurePoly: its generator is a plain symbol)
+    return sp.Poly(coefficients, l1).as_expr()
 
 
 @cache

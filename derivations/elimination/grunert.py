@@ -31,7 +31,7 @@ class GrunertRoute:
     quartic: sp.Poly  # G(v), primitive
     quartic_extraneous: sp.Expr
     link: sp.Expr  # λ1²·k31(v) − D31
-    u_of_v: sp.Expr  # u from C1 − C2 (linear in u), Haralick's back-substitution
+    u_of_v: sp.Expr | None  # u from C1 − C2 (linear in u), Haralick's back-substitution
     eliminant: sp.Poly  # primitive in λ1
     extraneous: sp.Expr
 
@@ -58,9 +58,11 @@ def grunert(system: tuple[sp.Expr, ...], lams: tuple[sp.Symbol, ...]) -> Grunert
     a1 = sp.Poly(c1, u).coeff_monomial(u**2)
     a2 = sp.Poly(c2, u).coeff_monomial(u**2)
     lin = sp.Poly(sp.expand(a2 * c1 - a1 * c2), u)
-    if lin.degree() != 1:
-        raise RuntimeError("Grunert: the u²-free combination of the conics is not linear in u")
-    u_of_v = sp.cancel(-lin.coeff_monomial(1) / lin.coeff_monomial(u))
+    # (on special instances, e.g. rays at right angles, the combination loses u as well:
+    # the eliminant stands, only this back-substitution is not available there)
+    u_of_v = (
+        sp.cancel(-lin.coeff_monomial(1) / lin.coeff_monomial(u)) if lin.degree() == 1 else None
+    )
     link = sp.expand(l1**2 * k31 - d31)
     extra, elim = primitive_in(sp.resultant(quartic.as_expr(), link, v), l1)
     return GrunertRoute(quartic, sp.factor(q_extra), link, u_of_v, elim, sp.factor(extra))

@@ -12,8 +12,9 @@ For eq. 12 the Dixon matrix is 5×5 and regular, with determinant −2 g23 g22³
 (symbolically, and on every instance tried; where g23 = 0 sympy's matrix shrinks to a regular
 4×4). Singular Dixon matrices were found only on degenerate data — two object points
 coincident and seen along one ray (e.g. cos γ23 = 1, d23 = 0) — where the system has a curve of
-solutions and no eliminant exists; the KSY operator is then returned for what it is (a
-projection operator), or a ValueError where sympy's KSY degenerates (nan).
+solutions and no eliminant exists: a ValueError then says so (the KSY operator, a projection
+operator, is taken only where the solutions are finitely many, and is a ValueError too where
+sympy's KSY degenerates to nan).
 
 Both return the product of factors free of λ1 (the *extraneous* part, e.g. g22² g33² for
 Sylvester, −2 g23 g22³ g33³ for Dixon in the Gram form) and the eliminant itself. Where a
@@ -122,7 +123,13 @@ def dixon_eliminant(
     if det != 0:
         content, prim = primitive_in(det, l1)
         return Route("dixon", det, sp.factor(content), prim, note)
-    # singular Dixon matrix: Kapur–Saxena–Yang projection operator
+    # singular Dixon matrix: Kapur–Saxena–Yang projection operator, which is a multiple of
+    # the eliminant only where one exists (finitely many solutions)
+    if not sp.groebner(list(system), *lams[::-1], order="grevlex").is_zero_dimensional:
+        raise ValueError(
+            "system: the solutions form a curve (the ideal is not zero-dimensional): no "
+            f"eliminant exists, and the KSY operator of the singular Dixon matrix is none ({note})"
+        )
     dixon = DixonResultant(list(system), [lams[1], lams[2]])
     operator = sp.factor(sp.cancel(dixon.get_KSY_Dixon_resultant(m)))
     note = f"Dixon matrix {m.rows}×{m.cols}{'' if ksy else ' singular'}: KSY operator"
