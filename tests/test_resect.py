@@ -400,13 +400,14 @@ def test_a_repeated_object_point_is_refused(rows: tuple[int, int], method: str) 
 
     image, objects, _, centre = studies.aerial_scene(np.random.default_rng(3), n=6)
     i, j = rows
+    refused = rf"^object_points: rows {i + 1} and {j + 1} coincide "
     objects[j] = objects[i]
     image[j] = image[i] + 0.001  # even a second observation of the same point
     if method == "classical":
-        with pytest.raises(ValueError, match=rf"^object_points: rows {i + 1} and {j + 1} are "):
+        with pytest.raises(ValueError, match=refused):
             resect_classical(image, objects, 153.0, centre, np.zeros(3))
         return
-    with pytest.raises(ValueError, match=rf"^object_points: rows {i + 1} and {j + 1} are "):
+    with pytest.raises(ValueError, match=refused):
         n = max(j + 1, 4)
         resect(image[:n], objects[:n], 153.0, ransac=method == "ransac")
 

@@ -78,18 +78,34 @@ def _kind_error(value: object, name: str) -> ValueError | None:
     return None
 
 
+def _holds_masked(value: object, depth: int = 0) -> bool:
+    """Whether ``value`` is, or a (nested) list or tuple holds, a masked array or
+    ``numpy.ma.masked`` (``list(masked_array)`` gives masked rows)."""
+    if isinstance(value, np.ma.MaskedArray):
+        return True
+    if isinstance(value, list | tuple) and depth < 64:
+        return any(_holds_masked(v, depth + 1) for v in value)
+    return False
+
+
 def real_array(value: ArrayLike, name: str) -> Array:
     """``value`` as a float64 array; ``ValueError`` naming ``name`` if it is not real data.
 
-    Refused: booleans, strings, ``None``, complex values, masked arrays (their mask would be
-    dropped), objects that are not numbers, and numbers that overflow float64 (``10**400``,
-    huge ``Fraction``s: an ``OverflowError`` in a plain conversion).
+    Refused: booleans, strings, ``None``, complex values, masked arrays and lists or tuples
+    holding them (their mask would be dropped), objects that are not numbers, and numbers that
+    overflow float64 (``10**400``, huge ``Fraction``s: an ``OverflowError`` in a plain
+    conversion).
     """
     if type(value) is np.ndarray and value.dtype == np.float64:
         return value  # (the common case, without the generic checks' overhead)
     err = _kind_error(value, name)
     if err is not None:
         raise err
+    if isinstance(value, list | tuple) and _holds_masked(value):
+        raise ValueError(
+            f"{name}: not a real array (it holds masked arrays: their masks would be dropped; "
+            "fill or compress them first)"
+        )
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError, OverflowError) as exc:  # ragged sequences, odd objects
@@ -136,6 +152,25 @@ def positive_int(value: object, name: str, cap: int | None = None) -> int:
     if cap is not None and value > cap:
         raise ValueError(f"{name}: at most {cap}, not {value}")
     return int(value)
+
+
+#: Largest ``max_iterations`` of ``resect`` and ``resect_classical``: Gauss–Newton converges in
+#: a handful of steps or not at all, and the compiled refinement counts in a C int.
+MAX_ITERATIONS_CAP = 1_000_000
+
+
+def iterations(value: object) -> int:
+    """``max_iterations`` of the least-squares iterations: 1 to :data:`MAX_ITERATIONS_CAP`."""
+    return positive_int(value, "max_iterations", MAX_ITERATIONS_CAP)
+
+
+def seed(value: object) -> object:
+    """A seed for ``numpy.random.default_rng``: ``None``, a non-negative integer or a sequence
+    of them (booleans refused: ``seed=True`` is a mistake, not 1)."""
+    items = value if isinstance(value, list | tuple) else [value]
+    if any(isinstance(v, bool | np.bool_) for v in items):
+        raise ValueError(f"seed: must be a non-negative integer, not {value!r:.40}")
+    return value
 
 
 def threads(value: object) -> int:

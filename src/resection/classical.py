@@ -37,9 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from resection import rotations
+from resection import _validation, rotations
 from resection._generated.classical import collinearity as _collinearity
-from resection._validation import finite_array, positive_int
+from resection._validation import finite_array
 from resection.pose import Pose
 
 Array = NDArray[np.float64]
@@ -115,14 +115,6 @@ def validate(
     pp = finite_array(principal_point, "principal_point", (2,))
     if np.all(image == image[0]):
         raise ValueError("image_points: all points coincide: no resection")
-    repeated = repeated_rows(objects)
-    if repeated is not None:
-        i, j = repeated
-        raise ValueError(
-            f"object_points: rows {i + 1} and {j + 1} are the same point: each object point may "
-            "appear once (a repeated point adds no geometry; with three distinct points the "
-            "pose is one of up to four)"
-        )
     centred = objects - objects.mean(axis=0)
     big = np.abs(centred).max()
     if 0 < big < MIN_OBJECT_SIZE or big > MAX_OBJECT_SIZE:
@@ -135,6 +127,14 @@ def validate(
     sv = np.linalg.svd(centred / big if big > 0 else centred, compute_uv=False)
     if not sv[0] > 0 or sv[1] <= COLLINEAR_TOLERANCE * sv[0]:
         raise ValueError("object_points: the points are collinear (or coincide): no resection")
+    repeated = repeated_rows(objects)
+    if repeated is not None:
+        i, j = repeated
+        raise ValueError(
+            f"object_points: rows {i + 1} and {j + 1} coincide (the same point twice): each "
+            "object point may appear once (a repeated point adds no geometry; with three "
+            "distinct points the pose is one of up to four)"
+        )
     return image - pp, objects, z
 
 
@@ -306,7 +306,7 @@ def resect_classical(
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 3)
     centre = finite_array(initial_centre, "initial_centre", (3,)).copy()
     opk = finite_array(initial_opk, "initial_opk", (3,)).copy()
-    max_iterations = positive_int(max_iterations, "max_iterations")
+    max_iterations = _validation.iterations(max_iterations)
     centroid = objects.mean(axis=0)
     spread = object_spread(objects)
     converged = False

@@ -74,7 +74,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from resection import _validation, compiled_refine, rotations
 from resection._generated.classical import collinearity as _collinearity
-from resection._validation import positive_int, positive_number
+from resection._validation import positive_number
 from resection.camera import Camera, solver_input
 from resection.classical import (
     Resection,
@@ -347,20 +347,10 @@ def result_statistics(
 # --------------------------------------------------------------------------------- API
 
 
-def _check_positive(value: float, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number") from None
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name}: must be finite and positive")
-    return v
-
-
 def _check_confidence(value: float) -> float:
-    v = _check_positive(value, "confidence")
+    v = positive_number(value, "confidence")
     if not v < 1:
-        raise ValueError("confidence: must be in (0, 1)")
+        raise ValueError(f"confidence: must be in (0, 1), not {v!r}")
     return v
 
 
@@ -553,7 +543,8 @@ def resect(
     n = image.shape[0]
     ransac = _validation.flag(ransac, "ransac")
     refine_pose = _validation.flag(refine_pose, "refine_pose")
-    max_iterations = positive_int(max_iterations, "max_iterations")
+    max_iterations = _validation.iterations(max_iterations)
+    seed = _validation.seed(seed)
     try:
         rng = np.random.default_rng(seed)
     except (TypeError, ValueError) as exc:

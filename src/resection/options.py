@@ -7,7 +7,7 @@ defaults only (see :func:`resection.solver.resolve_backend`).
 
 from __future__ import annotations
 
-import math
+import numbers
 from dataclasses import dataclass
 
 #: Rotation routes of the numpy driver: the alignment of eq. 6 (the C solver's route) or the
@@ -39,8 +39,13 @@ class P3POptions:
             remedy = self.half_turn_remedy
             raise ValueError(f"half_turn_remedy: must be True or False, not {remedy!r}")
         tol = self.backward_tolerance
-        if isinstance(tol, bool) or not isinstance(tol, int | float) or math.isnan(tol) or tol < 0:
-            raise ValueError(f"backward_tolerance: must be a number ≥ 0 (or inf), not {tol!r}")
+        try:  # (an int or Fraction beyond the float64 range overflows here)
+            real = not isinstance(tol, bool) and isinstance(tol, numbers.Real) and float(tol) >= 0
+        except OverflowError:
+            real = False
+        if not real:
+            raise ValueError(f"backward_tolerance: must be a number ≥ 0 (or inf), not {tol!r:.40}")
+        object.__setattr__(self, "backward_tolerance", float(tol))
 
     @property
     def is_default(self) -> bool:
