@@ -11,11 +11,44 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run the command of ``argv``; a full disk or a closed pipe on the output ends it with one
+    line (or, for a reader that went away, quietly), never with a traceback."""
+    for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show λ gets \u03bb
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    try:
+        status = _run(list(sys.argv[1:] if argv is None else argv))
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:  # e.g. `| head -1`: not an error of ours
+        _drop_output()
+        return 0
+    except OSError as exc:
+        if exc.filename is not None:
+            raise
+        _drop_output()
+        print(f"error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+
+
+def _drop_output() -> None:
+    """Point standard output at the null device, so that nothing buffered fails at exit."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _utf8(stream) -> bool:
+    return (getattr(stream, "encoding", None) or "").lower().replace("-", "") == "utf8"
+
+
+def _run(argv: list[str]) -> int:
     if argv and argv[0] == "eliminate":
         from derivations import eliminate_cli
 
@@ -34,7 +67,9 @@ def main(argv: list[str] | None = None) -> int:
 
     verdicts = registry()
     if args.json:
-        print(json.dumps([v.as_json() for v in verdicts], indent=2, ensure_ascii=False))
+        # (\u escapes where the output cannot hold the characters: still the same JSON)
+        text = json.dumps([v.as_json() for v in verdicts], indent=2, ensure_ascii=False)
+        print(text if _utf8(sys.stdout) else json.dumps(json.loads(text), indent=2))
         return 0
 
     print(markdown_table(verdicts))

@@ -41,6 +41,8 @@ MAX_BYTES = 2**20
 MAX_DEPTH = 20
 #: Default time limit of the elimination (seconds; ``--time-limit``).
 TIME_LIMIT = 60.0
+#: Largest --time-limit (seconds, about 11.6 days).
+MAX_TIME_LIMIT = 1e6
 _DECIMAL = re.compile(r"([+-]?)(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?")
 _RATIO = re.compile(r"([+-]?\d+)/([+-]?\d+)")
 
@@ -238,6 +240,8 @@ def _time_limit(text: str) -> float:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be finite and positive, got {text!r}")
+    if value > MAX_TIME_LIMIT:  # (the interval timer cannot hold much more)
+        raise argparse.ArgumentTypeError(f"at most {MAX_TIME_LIMIT:g} s, got {text!r}")
     return value
 
 

@@ -14,6 +14,7 @@ TESTS = Path(__file__).parent
 LEGITIMATE_SKIPS = {
     "test_bench_harness.py": 'pytest.skip(f"{flags} not available here',  # the CPU's features
     "test_hardening.py": 'Path("/dev/zero").exists()',  # the operating system
+    "test_cli_output.py": "not FULL.exists()",  # likewise
 }
 
 

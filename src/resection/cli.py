@@ -477,6 +477,17 @@ def solve(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, stdin: TextI
     return status
 
 
+def _unwritable(exc: OSError, stdout: TextIO, stderr: TextIO) -> int:
+    """The output could not be written (a full disk, ``/dev/full``): one line, exit 2. What is
+    still buffered is dropped, so that nothing fails again at exit."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+    stderr.write(f"error: cannot write the output: {exc.strerror or exc}\n")
+    return EXIT_BAD_INPUT
+
+
 def main(
     argv: Sequence[str] | None = None,
     *,
@@ -500,10 +511,13 @@ def main(
     except InputError as exc:
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
-    if args.command == "model":
-        return cli_model.run(args, stdout, stderr)
     try:
-        return solve(args, stdout, stderr, stdin)
+        if args.command == "model":
+            status = cli_model.run(args, stdout, stderr)
+        else:
+            status = solve(args, stdout, stderr, stdin)
+        stdout.flush()  # (a write error at exit would be a traceback)
+        return status
     except InputError as exc:
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
@@ -514,3 +528,8 @@ def main(
         except (OSError, ValueError, AttributeError):
             pass
         return EXIT_OK
+    except OSError as exc:
+        if exc.filename is not None:  # (a file named on the command line)
+            stderr.write(f"error: {exc.filename}: {exc.strerror or exc}\n")
+            return EXIT_BAD_INPUT
+        return _unwritable(exc, stdout, stderr)
