@@ -81,3 +81,16 @@ def test_record_is_strict_json_without_nan(tmp_path: Path) -> None:
     report.write(tmp_path / "r.json", rec)
     text = (tmp_path / "r.json").read_text(encoding="utf-8")
     assert "NaN" not in text and json.loads(text)["protocols"]["poselib"][0]["median"] is None
+
+
+@pytest.mark.parametrize(
+    "argv", [["--seed", "-1"], ["--single", "0"], ["-n", "0"], ["--single", "-5"], ["-n", "x"]]
+)
+def test_bad_benchmark_arguments_are_a_usage_error(argv: list[str], capsys) -> None:
+    from resection.bench import cli
+
+    with pytest.raises(SystemExit) as stop:
+        cli.main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and "Traceback" not in err

@@ -58,8 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.render is not None:
         return _render(args.render, args.output)
-    if args.n < 1 or args.single < 0:
-        parser.error("-n must be at least 1 and --single at least 0")
+    if args.n < 1 or args.single < 1 or args.seed < 0:
+        parser.error("-n and --single must be at least 1, --seed at least 0")
     protocols = list(PROTOCOLS) if args.protocol == "both" else [args.protocol]
     start = time.perf_counter()
     results = {}
