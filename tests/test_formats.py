@@ -159,3 +159,38 @@ def test_model_command_rejects_a_bad_threshold(models) -> None:
     err = io.StringIO()
     assert main(["model", str(models["colmap"]), "--threshold", "-1"], stderr=err) == 2
     assert err.getvalue().startswith("error: --threshold")
+
+
+@pytest.mark.parametrize("fmt", ["colmap", "bundler", "opk"])
+def test_byte_order_marks_and_line_ends_do_not_change_the_model(models, fmt: str) -> None:
+    # a BOM (it hid the ω-φ-κ directive on the first line), CRLF and CR line ends, and a
+    # comment holding U+2028 (str.splitlines split there, so the rest read as data)
+    want = read_model(models[fmt], fmt)
+    files = [p for p in Path(models[fmt]).parent.rglob("*.txt")] if fmt == "bundler" else []
+    files += [models[fmt]] if fmt == "bundler" else sorted(Path(models[fmt]).glob("*.txt"))
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        text = "# a comment\u2028 1 2 3 4 5 6\n" + text if fmt != "bundler" else text
+        ends = "\r\n" if path.name.startswith(("o", "p", "b")) else "\r"
+        path.write_bytes(b"\xef\xbb\xbf" + text.replace("\n", ends).encode("utf-8"))
+    got = read_model(models[fmt], fmt)
+    assert [g.name for g in got] == [w.name for w in want]
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g.image_points, w.image_points)
+        assert np.array_equal(g.object_points, w.object_points)
+        assert g.camera_constant == w.camera_constant
+
+
+@pytest.mark.parametrize("fmt", ["colmap", "bundler", "opk"])
+def test_a_file_past_the_size_limit_is_refused(models, fmt: str, monkeypatch) -> None:
+    from resection.formats import _text
+
+    monkeypatch.setattr(_text, "MAX_FILE_BYTES", 100)
+    with pytest.raises(FormatError, match=r"larger than the limit of 100 bytes"):
+        read_model(models[fmt], fmt)
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero here")
+def test_an_endless_file_is_refused_promptly() -> None:
+    with pytest.raises(FormatError, match=r"^/dev/zero: larger than the limit"):
+        read_model("/dev/zero", "bundler")

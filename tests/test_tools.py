@@ -15,6 +15,7 @@ LEGITIMATE_SKIPS = {
     "test_bench_harness.py": 'pytest.skip(f"{flags} not available here',  # the CPU's features
     "test_hardening.py": 'Path("/dev/zero").exists()',  # the operating system
     "test_cli_output.py": "not FULL.exists()",  # likewise
+    "test_formats.py": 'Path("/dev/zero").exists()',  # likewise
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,12 +12,31 @@ class FormatError(ValueError):
     """A malformed model file; the message is ``file:line: what is wrong``."""
 
 
-def read_lines(path: Path) -> list[str]:
-    """The lines of ``path`` (UTF-8); :class:`FormatError` ``path: cannot read`` otherwise."""
+#: Largest model file read (bytes): a bound on what ``/dev/zero`` or an endless pipe can cost.
+MAX_FILE_BYTES = 512 * 2**20
+#: Line ends of the formats: LF, CRLF, CR. (str.splitlines also splits at U+2028, U+0085 …,
+#: which may stand inside a comment or an image name.)
+_LINE_END = re.compile(r"\r\n|\r|\n")
+
+
+def read_lines(path: Path, limit: int | None = None) -> list[str]:
+    """The lines of ``path`` (UTF-8, a byte-order mark dropped), split at LF, CRLF and CR only;
+    :class:`FormatError` ``path: …`` if it cannot be read, is not UTF-8 or is larger than
+    ``limit`` bytes (default :data:`MAX_FILE_BYTES`)."""
+    limit = MAX_FILE_BYTES if limit is None else limit
     try:
-        return path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FormatError(f"{path}: cannot read: {exc}") from None
+        with path.open("rb") as stream:
+            data = stream.read(limit + 1)
+    except OSError as exc:
+        raise FormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise FormatError(f"{path}: larger than the limit of {limit} bytes for a model file")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{path}: cannot read: not UTF-8 ({exc})") from None
+    lines = _LINE_END.split(text)
+    return lines[:-1] if lines and lines[-1] == "" else lines
 
 
 def data_lines(path: Path, lines: list[str], comment: str = "#") -> Iterator[tuple[str, list[str]]]:
