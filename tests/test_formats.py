@@ -194,3 +194,31 @@ def test_a_file_past_the_size_limit_is_refused(models, fmt: str, monkeypatch) ->
 def test_an_endless_file_is_refused_promptly() -> None:
     with pytest.raises(FormatError, match=r"^/dev/zero: larger than the limit"):
         read_model("/dev/zero", "bundler")
+
+
+def test_model_output_is_strict_json_and_escapes_names(tmp_path: Path) -> None:
+    # an image name with an escape sequence and a bidi override, and a file centre 1e200 away
+    # (its difference from the resected centre squared to inf in the norm: JSON "Infinity")
+    write_opk(tmp_path, SCENE)
+    name = "img\x1b[31m0\u202e"
+    for file in ("orientations.txt", "image_points.txt"):
+        path = tmp_path / file
+        lines = path.read_text().splitlines()
+        lines = [name + line[4:] if line.startswith("img0 ") else line for line in lines]
+        if file == "orientations.txt":
+            lines = [
+                " ".join([f[0], "1e200", *f[2:]]) if f[0] == name else " ".join(f)
+                for f in (line.split(" ") for line in lines)
+            ]
+        path.write_text("\n".join(lines) + "\n")
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["model", "--json", str(tmp_path)], stdout=out, stderr=err)
+    assert code == 0, err.getvalue()
+    data = json.loads(out.getvalue(), parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+    first = next(r for r in data["images"] if r["image"].startswith("img\\x1b"))
+    assert first["image"] == "img\\x1b[31m0\\u202e"
+    assert first["centre_difference"] == pytest.approx(1e200, rel=1e-12)
+    assert err.getvalue() == ""  # no numpy warning, no raw escape
+    table = io.StringIO()
+    assert main(["model", str(tmp_path)], stdout=table, stderr=io.StringIO()) == 0
+    assert "\x1b" not in table.getvalue() and "\u202e" not in table.getvalue()

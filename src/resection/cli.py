@@ -64,6 +64,7 @@ from typing import BinaryIO, TextIO
 import numpy as np
 
 from resection import cli_model, rotations
+from resection.cli_model import shown
 from resection.n_point import resect
 from resection.pose import Pose
 from resection.solver import p3p
@@ -89,14 +90,6 @@ _SPLIT = re.compile(r"[\s,]+")
 
 class InputError(Exception):
     """Bad input; the message is printed as is (exit status 2)."""
-
-
-def shown(text: str) -> str:
-    """``text`` safe for a terminal: control, format (bidirectional) and separator characters
-    other than the space written as Python escapes (``\\x1b``, ``\\u202e``)."""
-    if text.isprintable():
-        return text
-    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
 @dataclass(frozen=True)

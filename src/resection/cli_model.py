@@ -50,8 +50,23 @@ def _angle_degrees(a: np.ndarray, b: np.ndarray) -> float:
     return math.degrees(math.atan2(sin, (np.trace(m) - 1.0) / 2.0))
 
 
+def shown(text: str) -> str:
+    """``text`` safe for a terminal: control, format (bidirectional) and separator characters
+    other than the space written as Python escapes (``\\x1b``, ``\\u202e``)."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> float | None:
+    """|a − b| without overflow of the squares (``None`` where the difference itself is beyond
+    float64, e.g. centres ±1e308 apart)."""
+    d = [float(u) - float(v) for u, v in zip(a, b, strict=True)]
+    return math.hypot(*d) if all(math.isfinite(v) for v in d) else None
+
+
 def _one(img: ImageData, threshold: float | None) -> dict:
-    row: dict = {"image": img.name, "points": int(img.image_points.shape[0])}
+    row: dict = {"image": shown(img.name), "points": int(img.image_points.shape[0])}
     if row["points"] < 4:
         return {**row, "status": "skipped: fewer than 4 points"}
     try:
@@ -66,10 +81,14 @@ def _one(img: ImageData, threshold: float | None) -> dict:
         "status": "converged" if res.converged else "not converged",
         "inliers": int(res.inliers.sum()),
         "sigma0": None if res.sigma0 is None else float(res.sigma0),
-        "centre_difference": float(np.linalg.norm(res.centre - img.pose.centre)),
+        "centre_difference": _distance(res.centre, img.pose.centre),
         "rotation_difference_degrees": _angle_degrees(res.rotation, img.pose.rotation),
         "centre": [float(v) for v in res.centre],
     }
+
+
+def _g(value: float | None) -> str:
+    return "—" if value is None else f"{value:.3g}"
 
 
 def _table(rows: list[dict], path: str) -> str:
@@ -87,7 +106,7 @@ def _table(rows: list[dict], path: str) -> str:
         s0 = "—" if r["sigma0"] is None else f"{r['sigma0']:.3g}"
         lines.append(
             f"{r['image']:<{w}}  {r['points']:>6}  {r['inliers']:>7}  {s0:>10}  "
-            f"{r['centre_difference']:>10.3g}  {r['rotation_difference_degrees']:>10.3g}  "
+            f"{_g(r['centre_difference']):>10}  {r['rotation_difference_degrees']:>10.3g}  "
             f"{r['status']}"
         )
     return "\n".join(lines)
@@ -104,12 +123,14 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     except ValueError as exc:
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
-    rows = [_one(img, args.threshold) for img in images]
-    if args.json:
-        stdout.write(json.dumps({"path": args.path, "images": rows}, indent=2) + "\n")
+    with np.errstate(all="ignore"):  # (every number written is checked below; no warnings)
+        rows = [_one(img, args.threshold) for img in images]
+    path = shown(args.path)
+    if args.json:  # (strict JSON: a non-finite number would be a ValueError here, not Infinity)
+        stdout.write(json.dumps({"path": path, "images": rows}, indent=2, allow_nan=False) + "\n")
     else:
-        stdout.write(_table(rows, args.path) + "\n")
+        stdout.write(_table(rows, path) + "\n")
     bad = [r for r in rows if r["status"] != "converged" and not r["status"].startswith("skip")]
     for r in bad:
-        stderr.write(f"{args.path}: image {r['image']!r}: {r['status']}\n")
+        stderr.write(f"{path}: image {r['image']!r}: {shown(r['status'])}\n")
     return EXIT_SOME_FAILED if bad else EXIT_OK
