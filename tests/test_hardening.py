@@ -11,6 +11,7 @@ import io
 import json
 import subprocess
 import sys
+import time
 import warnings
 from fractions import Fraction
 from pathlib import Path
@@ -543,7 +544,7 @@ def test_eliminate_reads_every_spelling_of_a_rational_exactly(tmp_path: Path) ->
     )
 
 
-def test_eliminate_size_limit_and_time_limit(tmp_path: Path, capsys) -> None:
+def test_eliminate_size_limit_and_time_limit(tmp_path: Path, capsys, monkeypatch) -> None:
     from derivations import eliminate_cli
 
     big = _points_file(tmp_path, " " * (eliminate_cli.MAX_BYTES + 1))
@@ -552,6 +553,11 @@ def test_eliminate_size_limit_and_time_limit(tmp_path: Path, capsys) -> None:
     if Path("/dev/zero").exists():
         assert eliminate_cli.main(["--method", "dixon", "--points", "/dev/zero"]) == 2
         assert "larger than the input limit" in capsys.readouterr().err
+    # an elimination that cannot finish in time (a real one may come back from sympy's caches
+    # within the limit)
+    from derivations.elimination import eliminant
+
+    monkeypatch.setattr(eliminant, "instance_eliminant", lambda method, values: time.sleep(30))
     code = eliminate_cli.main(
         ["--method", "groebner", "--points", str(EXAMPLE), "--time-limit", "0.001"]
     )
