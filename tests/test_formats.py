@@ -222,3 +222,25 @@ def test_model_output_is_strict_json_and_escapes_names(tmp_path: Path) -> None:
     table = io.StringIO()
     assert main(["model", str(tmp_path)], stdout=table, stderr=io.StringIO()) == 0
     assert "\x1b" not in table.getvalue() and "\u202e" not in table.getvalue()
+
+
+@pytest.mark.parametrize("fmt", ["colmap", "bundler", "opk"])
+def test_a_model_without_images_is_an_error(tmp_path: Path, fmt: str) -> None:
+    empty = tmp_path / fmt
+    if fmt == "colmap":
+        empty.mkdir()
+        for name in ("cameras.txt", "images.txt", "points3D.txt"):
+            (empty / name).write_text("# nothing\n")
+    elif fmt == "bundler":
+        empty.write_text("# Bundle file v0.3\n0 0\n")
+    else:
+        empty.mkdir()
+        (empty / "orientations.txt").write_text("# camera_constant: 100\n")
+        (empty / "image_points.txt").write_text("")
+        (empty / "object_points.txt").write_text("")
+    for argv in (["model", "--format", fmt, str(empty)], ["model", "--json", "--format", fmt,
+                                                           str(empty)]):  # fmt: skip
+        out, err = io.StringIO(), io.StringIO()
+        assert main(argv, stdout=out, stderr=err) == 2
+        assert err.getvalue() == f"error: {empty}: the model has no oriented images\n"
+        assert out.getvalue() == ""

@@ -123,6 +123,9 @@ def run(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     except ValueError as exc:
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
+    if not images:  # (a wrong folder or an empty reconstruction: nothing to resect)
+        stderr.write(f"error: {shown(args.path)}: the model has no oriented images\n")
+        return EXIT_BAD_INPUT
     with np.errstate(all="ignore"):  # (every number written is checked below; no warnings)
         rows = [_one(img, args.threshold) for img in images]
     path = shown(args.path)
