@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from sympy.polys.multivariate_resultants import DixonResultant
 
 import resection
-from resection import _validation, cli, rotations
+from resection import _validation, cli, n_point, rotations
 from resection.pose import Pose
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -223,14 +223,18 @@ def test_caps_are_what_is_documented() -> None:
         ]
         >= 1
     )
-    n = 1000  # points: here the memory cap is below the count cap
-    cap = _validation.MAX_RANSAC_ERRORS // (4 * n)
-    assert cap < _validation.MAX_RANSAC_ITERATIONS
-    assert _validation.ransac_draws(cap, n) == cap
-    with pytest.raises(ValueError, match=r"^ransac_iterations: .* at most 67108 for 1000 points"):
-        _validation.ransac_draws(cap + 1, n)
+    # draws are scored one chunk at a time: the memory caps the points, not the draws
+    chunk = n_point.CHUNK
+    most = _validation.MAX_RANSAC_ERRORS // (4 * chunk)
+    top = _validation.MAX_RANSAC_ITERATIONS
+    for n in (6, 67_109, 1_000_000, most):  # 67,109 points were refused at the default 1000
+        assert _validation.ransac_draws(top, n, chunk) == top
+    with pytest.raises(ValueError, match=rf"^image_points: RANSAC over {most + 1} points .* "
+                                         rf"at most {most} points"):  # fmt: skip
+        _validation.ransac_draws(1000, most + 1, chunk)
+    assert _validation.ransac_draws(1, most * chunk, chunk) == 1  # one draw holds 4 poses
     with pytest.raises(ValueError, match=r"^ransac_iterations: at most 1000000, not 1000001"):
-        _validation.ransac_draws(_validation.MAX_RANSAC_ITERATIONS + 1, 6)
+        _validation.ransac_draws(top + 1, 6, chunk)
     # a Python int or Fraction within the float range is a number like any other
     assert len(resection.p3p(IMAGE, OBJECTS, Fraction(1))) == len(resection.p3p(IMAGE, OBJECTS, 1))
     assert resection.resect(IMAGE6, OBJECTS6, 1, ransac=True, threshold=Fraction(1, 100)).converged

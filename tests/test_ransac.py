@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import resection
-from resection import Camera
+from resection import Camera, studies
 from resection.bench_resect import synthetic_view
 from resection.n_point import CHUNK, _ransac_search, required_draws
 
@@ -81,3 +81,14 @@ def test_accuracy_equal_or_better_than_opencv_ransac() -> None:
     # both end in least squares on their inliers: the same estimator up to which blunders fall
     # within the threshold by chance, so "equal" is within 5 % in RMS over the views
     assert np.sqrt(np.mean(np.square(ours))) <= 1.05 * np.sqrt(np.mean(np.square(theirs)))
+
+
+@pytest.mark.slow
+def test_ransac_takes_a_large_image_with_default_arguments() -> None:
+    # 70,000 points: the memory cap once assumed every draw scored at once and refused them
+    rng = np.random.default_rng(21)
+    image, objects, _, centre = studies.aerial_scene(rng, n=70_000)
+    image = image + rng.normal(0, 0.002, image.shape)
+    fit = resection.resect(image, objects, studies.AERIAL["z"], ransac=True)
+    assert fit.converged and fit.inliers.mean() > 0.99
+    assert np.linalg.norm(fit.centre - centre) < 0.05

@@ -178,15 +178,18 @@ def threads(value: object) -> int:
     return positive_int(value, "threads", MAX_THREADS)
 
 
-def ransac_draws(value: object, n: int) -> int:
-    """``ransac_iterations`` of :func:`resection.resect` for n points, within the caps
-    :data:`MAX_RANSAC_ITERATIONS` and :data:`MAX_RANSAC_ERRORS` (memory of the scoring)."""
+def ransac_draws(value: object, n: int, chunk: int) -> int:
+    """``ransac_iterations`` of :func:`resection.resect` for n points, within the cap
+    :data:`MAX_RANSAC_ITERATIONS`; and n itself within the memory of the scoring
+    (:data:`MAX_RANSAC_ERRORS`), which holds four poses per draw of one ``chunk`` of draws
+    against every point at once."""
     draws = positive_int(value, "ransac_iterations", MAX_RANSAC_ITERATIONS)
-    if 4 * draws * n > MAX_RANSAC_ERRORS:
+    held = 4 * min(draws, chunk) * n
+    if held > MAX_RANSAC_ERRORS:
         raise ValueError(
-            f"ransac_iterations: {draws} draws over {n} points score {4 * draws * n:.3g} "
-            f"reprojection errors at once, above the cap of {MAX_RANSAC_ERRORS} (memory): "
-            f"at most {MAX_RANSAC_ERRORS // (4 * n)} for {n} points"
+            f"image_points: RANSAC over {n} points scores {held:.3g} reprojection errors at "
+            f"once (four poses for each of {min(draws, chunk)} draws), above the cap of "
+            f"{MAX_RANSAC_ERRORS} (memory): at most {MAX_RANSAC_ERRORS // (4 * chunk)} points"
         )
     return draws
 

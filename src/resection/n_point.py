@@ -555,7 +555,7 @@ def resect(
     iterations, converged = 0, True
     if ransac:
         thr = THRESHOLD * z if threshold is None else positive_number(threshold, "threshold")
-        draws = _validation.ransac_draws(ransac_iterations, n)
+        draws = _validation.ransac_draws(ransac_iterations, n, CHUNK)
         conf = _check_confidence(confidence)
         rotation, centre, inliers, _ = _ransac_search(
             image, objects, z, thr * thr, conf, draws, rng, backend, options
