@@ -194,3 +194,23 @@ def test_y_down_pixels_passed_as_eq1_coordinates_are_caught(threshold: float | N
     assert good.converged and good.inliers.sum() >= (260 if threshold else 220)
     c = (np.trace(good.rotation.T @ view.pose.rotation) - 1) / 2
     assert np.degrees(np.arccos(min(1.0, c))) < 0.05
+
+
+@pytest.mark.parametrize("focal", [1e-200, 1e-40, 1e40, 1e200])
+@pytest.mark.parametrize("ransac", [False, True])
+def test_camera_keyword_is_exact_in_any_pixel_unit(focal: float, ransac: bool) -> None:
+    # the same normalised measurements in a pixel unit 1e±200 times another: camera= goes
+    # through the same exact rescaling of the image unit as camera_constant= does
+    rng = np.random.default_rng(8)
+    view = synthetic_view(25, rng, CAM, noise=0.3)
+    normalised = CAM.undistort((view.pixels - [CAM.cx, CAM.cy]) / [CAM.fx, CAM.fy])
+    big = Camera(focal, focal, 0.0, 0.0, y_axis="down")
+    threshold = None if not ransac else 2.0 * focal / CAM.fx
+    ref = resection.resect(view.pixels, view.objects, camera=CAM, ransac=ransac,
+                           threshold=None if not ransac else 2.0)  # fmt: skip
+    got = resection.resect(normalised * focal, view.objects, camera=big, ransac=ransac,
+                           threshold=threshold)  # fmt: skip
+    assert got.converged
+    assert np.abs(got.rotation - ref.rotation).max() < 1e-12
+    assert np.linalg.norm(got.centre - ref.centre) < 1e-9 * np.linalg.norm(ref.centre)
+    assert got.sigma0 == pytest.approx(ref.sigma0 * focal / CAM.fx, rel=1e-9)

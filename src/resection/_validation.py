@@ -485,20 +485,37 @@ def _result_finite(res) -> bool:
     return _floats_finite(res.scales) and all(np.isfinite(p).all() for p in parts)
 
 
-def exact_image_units(func):
-    """``resect`` made independent of the image unit: a camera constant z outside
+def exact_image_units(convert):
+    """Decorator: ``resect`` made independent of the image unit: a camera constant z outside
     [2⁻¹⁰⁰, 2¹⁰⁰] and with it the image points, principal point and RANSAC ``threshold``
     are multiplied by the power of two s that brings z to [1/2, 1) — exact, so the problem is
     the same — and the result is mapped back (λ·s, residuals/s, σ0/s; rotation, centre and
     covariance of (X0, ω, φ, κ) do not depend on the image unit). The least-squares
     equations square image coordinates, so without it z = 1e300 would overflow and
-    z = 1e-300 underflow. The result is checked: no non-finite number is returned."""
+    z = 1e-300 underflow. The result is checked: no non-finite number is returned.
+
+    A ``camera=`` argument is turned into eq. 1's inputs first by ``convert(camera,
+    image_points, camera_constant, principal_point)``, so that the rescaling sees the camera
+    constant the camera implies (its fx, 1e±200 as well)."""
+    return functools.partial(_exact_image_units, convert=convert)
+
+
+def _exact_image_units(func, convert):
     signature = inspect.signature(func)
     at = list(signature.parameters).index("camera_constant")
     default = signature.parameters["camera_constant"].default
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        if kwargs.get("camera") is not None:  # (keyword-only)
+            bound = signature.bind(*args, **kwargs)
+            bound.apply_defaults()
+            a = bound.arguments
+            a["image_points"], a["camera_constant"], a["principal_point"] = convert(
+                a["camera"], a["image_points"], a["camera_constant"], a["principal_point"]
+            )
+            a["camera"] = None
+            args, kwargs = bound.args, bound.kwargs
         # (read z directly: binding the signature costs a tenth of a 200-point resection)
         z = kwargs.get("camera_constant", args[at] if len(args) > at else default)
         scale = 1.0

@@ -494,7 +494,7 @@ def _mirror_check(
         )
 
 
-@_validation.exact_image_units
+@_validation.exact_image_units(solver_input)
 def resect(
     image_points: ArrayLike,
     object_points: ArrayLike,
