@@ -214,3 +214,23 @@ def test_camera_keyword_is_exact_in_any_pixel_unit(focal: float, ransac: bool) -
     assert np.abs(got.rotation - ref.rotation).max() < 1e-12
     assert np.linalg.norm(got.centre - ref.centre) < 1e-9 * np.linalg.norm(ref.centre)
     assert got.sigma0 == pytest.approx(ref.sigma0 * focal / CAM.fx, rel=1e-9)
+
+
+@pytest.mark.parametrize("focal", [1e-320, 1e-300, 1e300])
+def test_conversions_never_return_a_non_finite_number(focal: float) -> None:
+    cam = Camera(focal, focal, 0.0, 0.0, k1=-0.1, y_axis="down")
+    far = np.array([[1e10, 5.0], [1e300, -1e300], [3.0, 4.0]])
+    for convert, name in ((cam.image_coordinates, "image_points"), (cam.measurements, "image")):
+        for rows in (far[:1], far[1:2], far):
+            try:
+                out = convert(rows)
+            except ValueError as exc:
+                assert str(exc).startswith(f"{name}: ")
+            else:
+                assert np.isfinite(out).all()
+
+
+@pytest.mark.parametrize("tol", [1, 1.5, 1e300])
+def test_a_quaternion_tolerance_that_admits_zero_is_refused(tol: float) -> None:
+    with pytest.raises(ValueError, match=r"^tol: must be below 1"):
+        resection.Pose.from_poselib([0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], tol=tol)

@@ -125,10 +125,15 @@ class Camera:
         camera constant :attr:`camera_constant`) of measurements ``points`` (…, 2)."""
         p = _points(points, "image_points")
         flat = p.reshape(-1, 2)
-        norm = np.stack([(flat[:, 0] - self.cx) / self.fx, (flat[:, 1] - self.cy) / self.fy], -1)
-        ideal = self.undistort(norm, tolerance=tolerance)
-        sign = -1.0 if self.y_axis == "down" else 1.0
-        out = np.stack([self.fx * ideal[:, 0], sign * self.fx * ideal[:, 1]], axis=-1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            norm = np.stack(
+                [(flat[:, 0] - self.cx) / self.fx, (flat[:, 1] - self.cy) / self.fy], -1
+            )
+            _finite(norm, "image_points", "(u − cx)/fx, (v − cy)/fy")
+            ideal = self.undistort(norm, tolerance=tolerance)
+            sign = -1.0 if self.y_axis == "down" else 1.0
+            out = np.stack([self.fx * ideal[:, 0], sign * self.fx * ideal[:, 1]], axis=-1)
+        _finite(out, "image_points", "eq. 1's coordinates fx · (undistorted point)")
         return out.reshape(p.shape)
 
     def measurements(self, image: ArrayLike) -> Array:
@@ -137,9 +142,12 @@ class Camera:
         xy = _points(image, "image")
         flat = xy.reshape(-1, 2)
         sign = -1.0 if self.y_axis == "down" else 1.0
-        norm = np.stack([flat[:, 0] / self.fx, sign * flat[:, 1] / self.fx], axis=-1)
-        d = self.distort(norm)
-        out = np.stack([self.cx + self.fx * d[:, 0], self.cy + self.fy * d[:, 1]], axis=-1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            norm = np.stack([flat[:, 0] / self.fx, sign * flat[:, 1] / self.fx], axis=-1)
+            _finite(norm, "image", "x/fx, y/fx")
+            d = self.distort(norm)
+            out = np.stack([self.cx + self.fx * d[:, 0], self.cy + self.fy * d[:, 1]], axis=-1)
+        _finite(out, "image", "the measurements cx + fx · (distorted point)")
         return out.reshape(xy.shape)
 
     # -------------------------------------------------------------------- distortion
@@ -248,6 +256,16 @@ class Camera:
                 f"{tolerance:g} px (outside the field where the distortion model is one-to-one?)"
             )
         return np.stack([x, y], -1).reshape(target.shape)
+
+
+def _finite(values: Array, name: str, what: str) -> None:
+    """``ValueError`` naming ``name`` where ``what`` overflowed float64 (extreme focal lengths
+    or coordinates): never a non-finite number out of a finite input."""
+    if not np.isfinite(values).all():
+        raise ValueError(
+            f"{name}: {what} overflow float64 for this camera (focal lengths "
+            "and coordinates too far apart in scale): rescale the pixel unit"
+        )
 
 
 def _points(value: ArrayLike, name: str) -> Array:

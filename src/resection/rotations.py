@@ -141,6 +141,8 @@ def _rotation(value: ArrayLike, name: str, tol: float) -> Array:
 def _unit_quaternion(value: ArrayLike, name: str, tol: float) -> Array:
     q = _real_array(value, name, (4,))
     tol = _tolerance(tol, "tol")
+    if not tol < 1:  # (|q| within 1 of 1 admits q = 0, which is no rotation: 0/0)
+        raise ValueError(f"tol: must be below 1 for a unit quaternion, got {tol!r}")
     with np.errstate(over="ignore"):  # huge entries: norm = inf, refused below
         norm = np.linalg.norm(q, axis=-1, keepdims=True)
     if q.size and not float(np.abs(norm - 1.0).max()) <= tol:
