@@ -244,3 +244,17 @@ def test_a_model_without_images_is_an_error(tmp_path: Path, fmt: str) -> None:
         assert main(argv, stdout=out, stderr=err) == 2
         assert err.getvalue() == f"error: {empty}: the model has no oriented images\n"
         assert out.getvalue() == ""
+
+
+def test_opk_directives_take_a_trailing_comment_as_solve_does(tmp_path: Path) -> None:
+    write_opk(tmp_path / "plain", SCENE)
+    write_opk(tmp_path / "commented", SCENE)
+    path = tmp_path / "commented" / "orientations.txt"
+    lines = path.read_text().splitlines()
+    lines = [f"{line}   # {k} comment" if line.startswith("# ") and ":" in line else line
+             for k, line in enumerate(lines)]  # fmt: skip
+    path.write_text("\n".join(lines) + "\n")
+    plain, commented = read_model(tmp_path / "plain"), read_model(tmp_path / "commented")
+    assert [p.camera_constant for p in plain] == [c.camera_constant for c in commented]
+    for p, c in zip(plain, commented, strict=True):
+        assert np.array_equal(p.image_points, c.image_points)

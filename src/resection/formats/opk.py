@@ -41,7 +41,7 @@ def _directives(path: Path, lines: list[str]) -> tuple[Camera, float]:
             where = f"{path}:{lineno}"
             if key in found:
                 raise FormatError(f"{where}: {key} given twice")
-            found[key] = (where, m.group(2).split())
+            found[key] = (where, m.group(2).split("#", 1)[0].split())  # (a trailing comment)
     if "camera_constant" not in found:
         raise FormatError(f"{path}:1: no '# camera_constant: Z' line")
     where, v = found["camera_constant"]
