@@ -75,3 +75,43 @@ def test_masked_data_in_lists_is_refused(hide, call: str) -> None:
             resection.p3p(image, OBJECTS[:3], 153.0)
         else:
             resection.resect([*image, *IMAGE[3:]], OBJECTS, 153.0)
+
+
+BAD_VALUES = [None, "x", [1.0, 2.0], np.array([1.0, 2.0]), True, HUGE, -1, 0, float("nan"),
+              object(), 1.5]  # fmt: skip
+CALLS = {
+    "p3p": (lambda **k: resection.p3p(IMAGE[:3], OBJECTS[:3], 153.0, **k), ["backend"]),
+    "p3p_batch": (
+        lambda **k: resection.p3p_batch(IMAGE[None, :3], OBJECTS[None, :3], 153.0, **k),
+        ["backend", "threads"],
+    ),
+    "resect": (
+        lambda **k: resection.resect(IMAGE, OBJECTS, 153.0, **k),
+        ["backend", "ransac", "refine_pose", "ransac_iterations", "principal_point"],
+    ),
+    "resect_classical": (
+        lambda **k: resection.resect_classical(IMAGE, OBJECTS, 153.0, CENTRE, np.zeros(3), **k),
+        ["angle_tolerance", "centre_tolerance", "principal_point"],
+    ),
+    "Camera": (
+        lambda **k: resection.Camera(
+            **{"fx": 1e3, "fy": 1e3, "cx": 0.0, "cy": 0.0, "y_axis": "down", **k}
+        ),
+        ["fx", "k1", "y_axis"],
+    ),
+    "P3POptions": (lambda **k: resection.P3POptions(**k), ["rotation", "half_turn_remedy"]),
+    "matrix_to_opk": (lambda **k: resection.rotations.matrix_to_opk(np.eye(3), **k), ["tol"]),
+}
+
+
+@pytest.mark.parametrize(
+    ("call", "option"), [(c, o) for c, (_, opts) in CALLS.items() for o in opts]
+)
+def test_every_bad_option_value_is_a_value_error_naming_the_option(call: str, option: str) -> None:
+    f = CALLS[call][0]
+    for value in BAD_VALUES:
+        try:
+            f(**{option: value})
+        except ValueError as exc:
+            assert str(exc).startswith((option, "fx, fy")), (value, str(exc))
+        # (accepted values are fine: 1.5 is a tolerance, 0 a coefficient)

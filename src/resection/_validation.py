@@ -194,6 +194,14 @@ def ransac_draws(value: object, n: int, chunk: int) -> int:
     return draws
 
 
+def choice(value: object, name: str, choices: tuple[str, ...]) -> str:
+    """One of the strings ``choices`` (an array or any other object is refused by type first:
+    ``array in choices`` would ask numpy for the truth of an array)."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name}: must be one of {', '.join(choices)}, not {value!r:.40}")
+    return value
+
+
 def flag(value: object, name: str) -> bool:
     """A switch: ``True`` or ``False`` only (``"no"`` is truthy in Python; it is refused)."""
     if not isinstance(value, bool | np.bool_):

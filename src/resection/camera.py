@@ -84,9 +84,9 @@ class Camera:
             object.__setattr__(self, f.name, value)
         if not (self.fx > 0 and self.fy > 0):
             raise ValueError("fx, fy: focal lengths must be positive")
-        if self.y_axis not in Y_AXES:
+        if not isinstance(self.y_axis, str) or self.y_axis not in Y_AXES:
             raise ValueError(
-                f"y_axis: must be 'down' (pixels) or 'up' (eq. 1), not {self.y_axis!r}"
+                f"y_axis: must be 'down' (pixels) or 'up' (eq. 1), not {self.y_axis!r:.40}"
             )
 
     @classmethod

@@ -307,6 +307,8 @@ def resect_classical(
     centre = finite_array(initial_centre, "initial_centre", (3,)).copy()
     opk = finite_array(initial_opk, "initial_opk", (3,)).copy()
     max_iterations = _validation.iterations(max_iterations)
+    angle_tolerance = _validation.positive_number(angle_tolerance, "angle_tolerance")
+    centre_tolerance = _validation.positive_number(centre_tolerance, "centre_tolerance")
     centroid = objects.mean(axis=0)
     spread = object_spread(objects)
     converged = False

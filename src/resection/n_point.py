@@ -87,7 +87,7 @@ from resection.classical import (
     validate,
 )
 from resection.options import P3POptions
-from resection.solver import solve_reduced
+from resection.solver import BACKENDS, solve_reduced
 
 Array = NDArray[np.float64]
 
@@ -539,6 +539,7 @@ def resect(
         camera, image_points, camera_constant, principal_point
     )
     image, objects, z = validate(image_points, object_points, camera_constant, principal_point, 4)
+    backend = _validation.choice(backend, "backend", BACKENDS)
     _validation.spread_check(image, objects, z, backend)
     n = image.shape[0]
     ransac = _validation.flag(ransac, "ransac")

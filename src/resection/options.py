@@ -33,8 +33,8 @@ class P3POptions:
     backward_tolerance: float = 1e-12
 
     def __post_init__(self) -> None:
-        if self.rotation not in ROTATIONS:
-            raise ValueError(f"rotation: {self.rotation!r} is not one of {ROTATIONS}")
+        if not isinstance(self.rotation, str) or self.rotation not in ROTATIONS:
+            raise ValueError(f"rotation: {self.rotation!r:.40} is not one of {ROTATIONS}")
         if not isinstance(self.half_turn_remedy, bool):
             remedy = self.half_turn_remedy
             raise ValueError(f"half_turn_remedy: must be True or False, not {remedy!r}")

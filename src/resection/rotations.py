@@ -61,6 +61,8 @@ Validation
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -117,9 +119,13 @@ def _real_array(value: ArrayLike, name: str, tail: tuple[int, ...]) -> Array:
 
 def _tolerance(value: float, name: str) -> float:
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-    if not (ok and np.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be a finite number ≥ 0, got {value!r}")
-    return float(value)
+    try:  # (an int beyond the float64 range overflows here)
+        tol = float(value) if ok else math.nan
+    except OverflowError:
+        tol = math.nan
+    if not (math.isfinite(tol) and tol >= 0):
+        raise ValueError(f"{name} must be a finite number ≥ 0, got {value!r:.40}")
+    return tol
 
 
 def _rotation(value: ArrayLike, name: str, tol: float) -> Array:

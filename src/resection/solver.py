@@ -883,8 +883,7 @@ def resolve_backend(name: str = "auto", *, options: P3POptions | None = None) ->
     ``ValueError`` for an unknown name; ``RuntimeError`` (with the reason) where "compiled"
     is asked for but not available (no C compiler at install, or a stale build).
     """
-    if name not in BACKENDS:
-        raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, not {name!r}")
+    name = _validation.choice(name, "backend", BACKENDS)
     if not resolve(options).is_default:
         if name == "compiled":
             raise ValueError(
