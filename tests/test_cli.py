@@ -423,3 +423,17 @@ def test_scale_factors_beyond_the_float_range_are_refused(tmp_path: Path) -> Non
         assert code == 2 and out == ""
         assert err.startswith(f"error: {path}: cannot solve: camera_constant: ")
         assert len(err.splitlines()) == 1
+
+
+def test_fast_number_path_names_the_same_field_as_the_slow_one(tmp_path) -> None:
+    # the parser converts a line's five numbers at once and builds a message only on failure:
+    # the first bad field is still the one named, with its line
+    from resection.cli import InputError, parse
+
+    for bad, message in (("1e999", "y is not finite"), ("x", "y is not a number"),
+                         ("nan", "y is not finite"), ("1..0", "y is not a number")):  # fmt: skip
+        text = f"a 0 0 0 0 0\nb 1 0 1 0 0\nc 0 {bad} 0 1 0\nd 1 1 1 1 {bad}\n"
+        with pytest.raises(InputError, match=rf"^f:3: {message}: "):
+            parse(text, "f")
+    ok = parse("a 1_0 -0 0 0 0\nb 1 0 1 0 0\nc 0 1 0 1 0 # note\n", "f")
+    assert ok.image.tolist() == [[10.0, -0.0], [1.0, 0.0], [0.0, 1.0]]

@@ -81,6 +81,7 @@ MAX_POINTS = 1_000_000
 _CHUNK = 2**20
 #: Line breaks: the ones an editor shows (not str.splitlines's \f \v \x1c-\x1e \x85 \u2028).
 _LINE_BREAK = re.compile(rb"\r\n|\r|\n")
+_TEXT_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _BOM = b"\xef\xbb\xbf"
 
 FIELDS = ("id", "x", "y", "X", "Y", "Z")
@@ -113,6 +114,19 @@ def _number(text: str, where: str, what: str) -> float:
     return value
 
 
+def _numbers(fields: list[str], name: str, lineno: int) -> list[float]:
+    """The five numbers of a point line; the first bad one named as :func:`_number` names it
+    (the fast path builds no message: a million lines pay for none)."""
+    try:
+        values = [float(f) for f in fields]
+    except ValueError:
+        values = []
+    if len(values) == len(fields) and all(map(math.isfinite, values)):
+        return values
+    where = f"{name}:{lineno}"
+    return [_number(f, where, w) for f, w in zip(fields, FIELDS[1:], strict=True)]
+
+
 def _directive(key: str, value: str, where: str, found: dict[str, tuple[float, ...]]) -> None:
     key = key.lower().replace(" ", "_")
     value = value.split("#", 1)[0]  # a trailing comment
@@ -134,6 +148,16 @@ def lines(data: bytes, name: str) -> Iterator[tuple[int, str]]:
     for bytes that are not UTF-8."""
     if data.startswith(_BOM):
         data = data[len(_BOM) :]
+    try:  # (the whole file at once; line by line only to name a line that is not UTF-8)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    else:
+        parts = _TEXT_LINE_BREAK.split(text)
+        if parts and parts[-1] == "":
+            parts.pop()
+        yield from enumerate(parts, start=1)
+        return
     pieces = _LINE_BREAK.split(data)
     if pieces and pieces[-1] == b"":  # (the break that ends the last line)
         pieces.pop()
@@ -159,27 +183,29 @@ def parse(data: bytes | str, name: str) -> PointFile:
     found: dict[str, tuple[float, ...]] = {}
     lineno = 0
     for lineno, line in lines(data, name):
-        where = f"{name}:{lineno}"
-        m = _DIRECTIVE.match(line)
-        if m:
-            _directive(m.group(1), m.group(2), where, found)
-            continue
-        data_part = line.split("#", 1)[0].strip().strip(",")
+        if "#" in line:  # (a directive, or a comment after the data)
+            m = _DIRECTIVE.match(line)
+            if m:
+                _directive(m.group(1), m.group(2), f"{name}:{lineno}", found)
+                continue
+            line = line.split("#", 1)[0]
+        data_part = line.strip().strip(",")
         if not data_part:
             continue
         fields = _SPLIT.split(data_part)
         if len(fields) != len(FIELDS):
             raise InputError(
-                f"{where}: expected {len(FIELDS)} fields ({' '.join(FIELDS)}), got {len(fields)}"
+                f"{name}:{lineno}: expected {len(FIELDS)} fields ({' '.join(FIELDS)}), "
+                f"got {len(fields)}"
             )
         pid = fields[0]
         if pid in first_line:
             raise InputError(
-                f"{where}: duplicate point id {pid!r} (first on line {first_line[pid]})"
+                f"{name}:{lineno}: duplicate point id {pid!r} (first on line {first_line[pid]})"
             )
         if len(ids) == MAX_POINTS:
-            raise InputError(f"{where}: more than {MAX_POINTS} points (the limit)")
-        values = [_number(f, where, w) for f, w in zip(fields[1:], FIELDS[1:], strict=True)]
+            raise InputError(f"{name}:{lineno}: more than {MAX_POINTS} points (the limit)")
+        values = _numbers(fields[1:], name, lineno)
         first_line[pid] = lineno
         ids.append(pid)
         image.append((values[0], values[1]))
@@ -461,7 +487,9 @@ def solve(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, stdin: TextI
     try:
         status, why, result, table = _solve(pf, z, pp, name, stderr)
         doc |= result
-        text = json.dumps(doc, indent=2, allow_nan=False)  # (also proves every number finite)
+        # (also proves every number finite; without indent the C encoder does it, ten times
+        # faster, where only the table is wanted)
+        text = json.dumps(doc, indent=2 if args.json else None, allow_nan=False)
     except ValueError as exc:
         raise InputError(f"{name}: cannot solve: {shown(str(exc))}") from None
     stdout.write((text if args.json else table) + "\n")
