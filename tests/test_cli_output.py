@@ -30,11 +30,12 @@ def commands(tmp_path_factory: pytest.TempPathFactory) -> dict[str, list[str]]:
                       "--points", str(EXAMPLE)],
         "solve": [py, "-m", "resection", "solve", str(ROOT / "examples" / "eight_points.txt")],
         "model": [py, "-m", "resection", "model", "--json", str(model)],
+        "bench": [py, "-m", "resection.bench", "-n", "300", "--single", "5"],
     }  # fmt: skip
 
 
 @pytest.mark.skipif(not FULL.exists(), reason="no /dev/full on this operating system")
-@pytest.mark.parametrize("name", ["verdicts", "eliminate", "solve", "model"])
+@pytest.mark.parametrize("name", ["verdicts", "eliminate", "solve", "model", "bench"])
 def test_a_full_disk_is_one_line_and_exit_2(commands: dict, name: str) -> None:
     with FULL.open("w") as full:
         run = subprocess.run(commands[name], stdout=full, stderr=subprocess.PIPE, text=True)
@@ -42,7 +43,7 @@ def test_a_full_disk_is_one_line_and_exit_2(commands: dict, name: str) -> None:
     assert run.stderr == "error: cannot write the output: No space left on device\n"
 
 
-@pytest.mark.parametrize("name", ["verdicts", "eliminate", "solve", "model"])
+@pytest.mark.parametrize("name", ["verdicts", "eliminate", "solve", "model", "bench"])
 def test_a_reader_that_goes_away_ends_the_command_quietly(commands: dict, name: str) -> None:
     proc = subprocess.Popen(commands[name], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.read(1)  # the reader takes one byte and leaves

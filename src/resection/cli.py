@@ -498,13 +498,18 @@ def solve(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, stdin: TextI
     return status
 
 
-def _unwritable(exc: OSError, stdout: TextIO, stderr: TextIO) -> int:
-    """The output could not be written (a full disk, ``/dev/full``): one line, exit 2. What is
-    still buffered is dropped, so that nothing fails again at exit."""
+def drop_output(stdout: TextIO) -> None:
+    """Point ``stdout`` at the null device (where it has a file descriptor), so that what is
+    still buffered cannot fail again at exit: after a reader went away or a write failed."""
     try:
         os.dup2(os.open(os.devnull, os.O_WRONLY), stdout.fileno())
     except (OSError, ValueError, AttributeError):
         pass
+
+
+def _unwritable(exc: OSError, stdout: TextIO, stderr: TextIO) -> int:
+    """The output could not be written (a full disk, ``/dev/full``): one line, exit 2."""
+    drop_output(stdout)
     stderr.write(f"error: cannot write the output: {exc.strerror or exc}\n")
     return EXIT_BAD_INPUT
 
@@ -543,11 +548,7 @@ def main(
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (e.g. `| head -1`): not an error of ours
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        try:
-            os.dup2(devnull, stdout.fileno())
-        except (OSError, ValueError, AttributeError):
-            pass
+        drop_output(stdout)
         return EXIT_OK
     except OSError as exc:
         if exc.filename is not None:  # (a file named on the command line)
