@@ -1,7 +1,7 @@
 """Shared fixtures, the markers by cost, the hypothesis profiles and the tools a test needs.
 
 Markers (``pytest -m "not slow"`` is the quick loop; see notebooks/maintaining.md):
-``slow`` tests take a second or more each (marked where they are defined; whole notebooks in
+``slow`` tests take about half a second or more each (marked where they are defined; whole notebooks in
 :data:`SLOW_NOTEBOOKS`); ``notebook`` every cell of a lecture notebook under nbval; ``book``,
 ``native``, ``symbolic`` by module (:data:`MODULE_MARKS`); ``needs("tool", …)`` names what a
 test needs from :data:`helpers.TOOLS`: missing, it skips, or fails under CI=true.
