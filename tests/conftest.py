@@ -1,10 +1,11 @@
 """Shared fixtures, the markers by cost, the hypothesis profiles and the tools a test needs.
 
 Markers (``pytest -m "not slow"`` is the quick loop; see notebooks/maintaining.md):
-``slow`` tests take about half a second or more each (marked where they are defined; whole notebooks in
-:data:`SLOW_NOTEBOOKS`); ``notebook`` every cell of a lecture notebook under nbval; ``book``,
-``native``, ``symbolic`` by module (:data:`MODULE_MARKS`); ``needs("tool", …)`` names what a
-test needs from :data:`helpers.TOOLS`: missing, it skips, or fails under CI=true.
+``slow`` tests take about half a second or more each (marked where they are defined; whole
+notebooks in :data:`SLOW_NOTEBOOKS`); ``notebook`` every cell of a lecture notebook under
+nbval; ``book``, ``native``, ``symbolic`` by module (:data:`MODULE_MARKS`);
+``needs("tool", …)`` names what a test needs from :data:`helpers.TOOLS`: missing, it skips,
+or fails under CI=true.
 
 Hypothesis profiles: ``ci`` (the full example counts; the default under CI=true) and ``dev``
 (a quarter of them, at least 10; the default elsewhere); ``--hypothesis-profile=ci`` chooses
