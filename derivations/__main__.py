@@ -68,8 +68,8 @@ def _run(argv: list[str]) -> int:
     verdicts = registry()
     if args.json:
         # (\u escapes where the output cannot hold the characters: still the same JSON)
-        text = json.dumps([v.as_json() for v in verdicts], indent=2, ensure_ascii=False)
-        print(text if _utf8(sys.stdout) else json.dumps(json.loads(text), indent=2))
+        ascii_only = not _utf8(sys.stdout)
+        print(json.dumps([v.as_json() for v in verdicts], indent=2, ensure_ascii=ascii_only))
         return 0
 
     print(markdown_table(verdicts))

@@ -57,7 +57,7 @@ import os
 import re
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import BinaryIO, TextIO
 
@@ -65,6 +65,7 @@ import numpy as np
 
 from resection import cli_model, rotations
 from resection.cli_model import shown
+from resection.formats._text import split_lines
 from resection.n_point import resect
 from resection.pose import Pose
 from resection.solver import p3p
@@ -81,7 +82,6 @@ MAX_POINTS = 1_000_000
 _CHUNK = 2**20
 #: Line breaks: the ones an editor shows (not str.splitlines's \f \v \x1c-\x1e \x85 \u2028).
 _LINE_BREAK = re.compile(rb"\r\n|\r|\n")
-_TEXT_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _BOM = b"\xef\xbb\xbf"
 
 FIELDS = ("id", "x", "y", "X", "Y", "Z")
@@ -153,10 +153,7 @@ def lines(data: bytes, name: str) -> Iterator[tuple[int, str]]:
     except UnicodeDecodeError:
         pass
     else:
-        parts = _TEXT_LINE_BREAK.split(text)
-        if parts and parts[-1] == "":
-            parts.pop()
-        yield from enumerate(parts, start=1)
+        yield from enumerate(split_lines(text), start=1)
         return
     pieces = _LINE_BREAK.split(data)
     if pieces and pieces[-1] == b"":  # (the break that ends the last line)
@@ -498,7 +495,7 @@ def solve(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, stdin: TextI
     return status
 
 
-def drop_output(stdout: TextIO) -> None:
+def _drop_output(stdout: TextIO) -> None:
     """Point ``stdout`` at the null device (where it has a file descriptor), so that what is
     still buffered cannot fail again at exit: after a reader went away or a write failed."""
     try:
@@ -507,11 +504,25 @@ def drop_output(stdout: TextIO) -> None:
         pass
 
 
-def _unwritable(exc: OSError, stdout: TextIO, stderr: TextIO) -> int:
-    """The output could not be written (a full disk, ``/dev/full``): one line, exit 2."""
-    drop_output(stdout)
-    stderr.write(f"error: cannot write the output: {exc.strerror or exc}\n")
-    return EXIT_BAD_INPUT
+def guarded(run: Callable[[], int], stdout: TextIO, stderr: TextIO) -> int:
+    """``run()``'s exit status, its output flushed; for the command lines of the package. A
+    reader that went away (``| head -1``) ends it quietly with 0; output that cannot be
+    written (a full disk, ``/dev/full``) is one line ``error: cannot write the output`` and 2;
+    a file named on the command line that cannot be opened, ``error: FILE: reason`` and 2."""
+    try:
+        status = run()
+        stdout.flush()  # (a write error at exit would be a traceback)
+        return status
+    except BrokenPipeError:  # not an error of ours
+        _drop_output(stdout)
+        return EXIT_OK
+    except OSError as exc:
+        if exc.filename is not None:
+            stderr.write(f"error: {exc.filename}: {exc.strerror or exc}\n")
+            return EXIT_BAD_INPUT
+        _drop_output(stdout)
+        stderr.write(f"error: cannot write the output: {exc.strerror or exc}\n")
+        return EXIT_BAD_INPUT
 
 
 def main(
@@ -537,21 +548,14 @@ def main(
     except InputError as exc:
         stderr.write(f"error: {exc}\n")
         return EXIT_BAD_INPUT
-    try:
+
+    def command() -> int:
         if args.command == "model":
-            status = cli_model.run(args, stdout, stderr)
-        else:
-            status = solve(args, stdout, stderr, stdin)
-        stdout.flush()  # (a write error at exit would be a traceback)
-        return status
-    except InputError as exc:
-        stderr.write(f"error: {exc}\n")
-        return EXIT_BAD_INPUT
-    except BrokenPipeError:  # the reader went away (e.g. `| head -1`): not an error of ours
-        drop_output(stdout)
-        return EXIT_OK
-    except OSError as exc:
-        if exc.filename is not None:  # (a file named on the command line)
-            stderr.write(f"error: {exc.filename}: {exc.strerror or exc}\n")
+            return cli_model.run(args, stdout, stderr)
+        try:
+            return solve(args, stdout, stderr, stdin)
+        except InputError as exc:
+            stderr.write(f"error: {exc}\n")
             return EXIT_BAD_INPUT
-        return _unwritable(exc, stdout, stderr)
+
+    return guarded(command, stdout, stderr)

@@ -103,9 +103,8 @@ def _table(rows: list[dict], path: str) -> str:
             lines.append(f"{r['image']:<{w}}  {r['points']:>6}  {'':>7}  {'':>10}  {'':>10}  "
                          f"{'':>10}  {r['status']}")  # fmt: skip
             continue
-        s0 = "—" if r["sigma0"] is None else f"{r['sigma0']:.3g}"
         lines.append(
-            f"{r['image']:<{w}}  {r['points']:>6}  {r['inliers']:>7}  {s0:>10}  "
+            f"{r['image']:<{w}}  {r['points']:>6}  {r['inliers']:>7}  {_g(r['sigma0']):>10}  "
             f"{_g(r['centre_difference']):>10}  {r['rotation_difference_degrees']:>10.3g}  "
             f"{r['status']}"
         )

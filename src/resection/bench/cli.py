@@ -11,7 +11,7 @@ from pathlib import Path
 from resection.bench import page, report
 from resection.bench.problems import PROTOCOLS
 from resection.bench.runner import run
-from resection.cli import drop_output
+from resection.cli import guarded
 
 DESCRIPTION = """\
 Random P3P problems with known ground truth (protocols: poselib, aerial), solved by
@@ -55,20 +55,8 @@ def _render(source: Path, output: Path | None) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad arguments, an unreadable record or
     output that cannot be written; a reader that goes away ends the run quietly)."""
-    try:
-        status = _main(sys.argv[1:] if argv is None else argv)
-        sys.stdout.flush()
-        return status
-    except BrokenPipeError:
-        drop_output(sys.stdout)
-        return 0
-    except OSError as exc:
-        if exc.filename is not None:  # (the --json record: its own message)
-            print(f"error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
-            return 2
-        drop_output(sys.stdout)
-        print(f"error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+    argv = sys.argv[1:] if argv is None else argv
+    return guarded(lambda: _main(argv), sys.stdout, sys.stderr)
 
 
 def _main(argv: list[str]) -> int:

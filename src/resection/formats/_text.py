@@ -19,11 +19,18 @@ MAX_FILE_BYTES = 512 * 2**20
 _LINE_END = re.compile(r"\r\n|\r|\n")
 
 
-def read_lines(path: Path, limit: int | None = None) -> list[str]:
-    """The lines of ``path`` (UTF-8, a byte-order mark dropped), split at LF, CRLF and CR only;
+def split_lines(text: str) -> list[str]:
+    """``text`` split at LF, CRLF and CR only, the break that ends the last line dropping no
+    empty line after it (as an editor numbers lines)."""
+    lines = _LINE_END.split(text)
+    return lines[:-1] if lines and lines[-1] == "" else lines
+
+
+def read_lines(path: Path) -> list[str]:
+    """The lines of ``path`` (UTF-8, a byte-order mark dropped; :func:`split_lines`);
     :class:`FormatError` ``path: …`` if it cannot be read, is not UTF-8 or is larger than
-    ``limit`` bytes (default :data:`MAX_FILE_BYTES`)."""
-    limit = MAX_FILE_BYTES if limit is None else limit
+    :data:`MAX_FILE_BYTES`."""
+    limit = MAX_FILE_BYTES
     try:
         with path.open("rb") as stream:
             data = stream.read(limit + 1)
@@ -35,8 +42,7 @@ def read_lines(path: Path, limit: int | None = None) -> list[str]:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise FormatError(f"{path}: cannot read: not UTF-8 ({exc})") from None
-    lines = _LINE_END.split(text)
-    return lines[:-1] if lines and lines[-1] == "" else lines
+    return split_lines(text)
 
 
 def data_lines(path: Path, lines: list[str], comment: str = "#") -> Iterator[tuple[str, list[str]]]:
