@@ -109,9 +109,14 @@ CALLS = {
 )
 def test_every_bad_option_value_is_a_value_error_naming_the_option(call: str, option: str) -> None:
     f = CALLS[call][0]
+    refused = []
     for value in BAD_VALUES:
         try:
             f(**{option: value})
         except ValueError as exc:
             assert str(exc).startswith((option, "fx, fy")), (value, str(exc))
-        # (accepted values are fine: 1.5 is a tolerance, 0 a coefficient)
+            refused.append(value)
+        # (some values are fine for some options: 1.5 is a tolerance, 0 a coefficient)
+    # and no option takes a string of letters or an arbitrary object
+    wrong_everywhere = [BAD_VALUES[1], BAD_VALUES[9]]
+    assert all(any(v is r for r in refused) for v in wrong_everywhere), refused

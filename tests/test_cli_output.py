@@ -45,9 +45,12 @@ def test_a_full_disk_is_one_line_and_exit_2(commands: dict, name: str) -> None:
 
 @pytest.mark.parametrize("name", ["verdicts", "eliminate", "solve", "model", "bench"])
 def test_a_reader_that_goes_away_ends_the_command_quietly(commands: dict, name: str) -> None:
-    proc = subprocess.Popen(commands[name], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    proc.stdout.read(1)  # the reader takes one byte and leaves
-    proc.stdout.close()
+    # the reader is gone before the first write (the outputs are smaller than a pipe's buffer,
+    # so a reader leaving after a byte would never be noticed): every write is EPIPE
+    read, write = os.pipe()
+    os.close(read)
+    proc = subprocess.Popen(commands[name], stdout=write, stderr=subprocess.PIPE)
+    os.close(write)
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=300) == 0, err
     assert "Traceback" not in err and "Exception ignored" not in err

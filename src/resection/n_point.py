@@ -74,7 +74,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from resection import _validation, compiled_refine, rotations
 from resection._generated.classical import collinearity as _collinearity
-from resection._validation import positive_number
+from resection._validation import MAX_RANSAC_ITERATIONS, positive_int, positive_number
 from resection.camera import Camera, solver_input
 from resection.classical import (
     Resection,
@@ -553,11 +553,14 @@ def resect(
 
     if not ransac and threshold is not None:  # (silently ignoring it would hide a mistake)
         raise ValueError("threshold: only used with ransac=True")
+    # the RANSAC options are checked with or without RANSAC (they have defaults: a bad value
+    # is a mistake either way); the memory cap on the points applies only where RANSAC runs
+    conf = _check_confidence(confidence)
+    draws = positive_int(ransac_iterations, "ransac_iterations", MAX_RANSAC_ITERATIONS)
     iterations, converged = 0, True
     if ransac:
         thr = THRESHOLD * z if threshold is None else positive_number(threshold, "threshold")
-        draws = _validation.ransac_draws(ransac_iterations, n, CHUNK)
-        conf = _check_confidence(confidence)
+        draws = _validation.ransac_draws(draws, n, CHUNK)
         rotation, centre, inliers, _ = _ransac_search(
             image, objects, z, thr * thr, conf, draws, rng, backend, options
         )
